@@ -258,48 +258,143 @@ pub fn assemble(
             res_buf[..count].par_iter_mut().enumerate().for_each(|(i, r)| kernel(start + i, r, None));
         }
         for i in 0..count {
-            let e = start + i;
-            let conn = mesh.element(e);
-            let slots = &pattern.elem_slots[e * nn * nn..(e + 1) * nn * nn];
-            for a in 0..nn {
-                let na = dofs.master[conn[a]];
-                for c in 0..NDOF {
-                    let v = res_buf[i][NDOF * a + c];
-                    let row = dofs.dof(na, c);
-                    match row {
-                        Dof::Free(r) => r_free[r] += v,
-                        Dof::Fixed(r) => r_fixed[r] += v,
+            let jac = if with_matrix { Some(&jac_buf[i]) } else { None };
+            scatter(
+                mesh,
+                dofs,
+                pattern,
+                start + i,
+                &res_buf[i],
+                jac,
+                &mut r_free,
+                &mut r_fixed,
+                matrices.as_deref_mut(),
+            );
+        }
+    }
+    Residual { r_free, r_fixed }
+}
+
+/// Adds element `e`'s local residual `res` and, if given, its local matrix `jac` (local index
+/// `4 a + c`) into the global residual and matrices.
+#[allow(clippy::too_many_arguments)]
+fn scatter(
+    mesh: &Mesh,
+    dofs: &DofMap,
+    pattern: &Pattern,
+    e: usize,
+    res: &[f64; MAX_LOCAL],
+    jac: Option<&[[f64; MAX_LOCAL]; MAX_LOCAL]>,
+    r_free: &mut [f64],
+    r_fixed: &mut [f64],
+    mut matrices: Option<&mut Matrices>,
+) {
+    let nn = pattern.nn;
+    let conn = mesh.element(e);
+    let slots = &pattern.elem_slots[e * nn * nn..(e + 1) * nn * nn];
+    for a in 0..nn {
+        let na = dofs.master[conn[a]];
+        for c in 0..NDOF {
+            let v = res[NDOF * a + c];
+            let row = dofs.dof(na, c);
+            match row {
+                Dof::Free(r) => r_free[r] += v,
+                Dof::Fixed(r) => r_fixed[r] += v,
+            }
+            let (Some(m), Some(jac)) = (matrices.as_deref_mut(), jac) else { continue };
+            let jrow = &jac[NDOF * a + c];
+            for b in 0..nn {
+                let slot = slots[a * nn + b] as usize;
+                let mb = pattern.node_adj[slot];
+                match row {
+                    Dof::Free(r) => {
+                        let base = pattern.ff_ptr[r] + pattern.free_offset[slot] as usize;
+                        let mask = pattern.free_mask[mb];
+                        let mut rank = 0;
+                        for d in 0..NDOF {
+                            if mask & (1 << d) != 0 {
+                                m.k_ff.data_mut()[base + rank] += jrow[NDOF * b + d];
+                                rank += 1;
+                            }
+                        }
                     }
-                    let Some(m) = matrices.as_deref_mut() else { continue };
-                    let jrow = &jac_buf[i][NDOF * a + c];
-                    for b in 0..nn {
-                        let slot = slots[a * nn + b] as usize;
-                        let mb = pattern.node_adj[slot];
-                        match row {
-                            Dof::Free(r) => {
-                                let base = pattern.ff_ptr[r] + pattern.free_offset[slot] as usize;
-                                let mask = pattern.free_mask[mb];
-                                let mut rank = 0;
-                                for d in 0..NDOF {
-                                    if mask & (1 << d) != 0 {
-                                        m.k_ff.data_mut()[base + rank] += jrow[NDOF * b + d];
-                                        rank += 1;
-                                    }
-                                }
-                            }
-                            Dof::Fixed(r) => {
-                                let base = pattern.x_ptr[r] + NDOF * (slot - pattern.node_ptr[na]);
-                                for d in 0..NDOF {
-                                    m.k_x.data_mut()[base + d] += jrow[NDOF * b + d];
-                                }
-                            }
+                    Dof::Fixed(r) => {
+                        let base = pattern.x_ptr[r] + NDOF * (slot - pattern.node_ptr[na]);
+                        for d in 0..NDOF {
+                            m.k_x.data_mut()[base + d] += jrow[NDOF * b + d];
                         }
                     }
                 }
             }
         }
     }
-    Residual { r_free, r_fixed }
+}
+
+/// Adds an element-wise viscosity `κ_e` in the symmetric-gradient form,
+/// `Σ_e κ_e ∫_e 2 ε(w):ε(u) = Σ_e κ_e ∫_e (∇w:∇u + ∇w:∇uᵀ)`, to matrices and residual that were
+/// assembled at zero free unknowns (so the residual gains `K_κ` times the prescribed values).
+///
+/// Rigid motions cost nothing under this term. It is how an immersed solid's elastic stiffness
+/// enters the fluid operator in the semi-implicit coupling of `ifem-core` (κ = α Δt G).
+pub fn add_symmetric_viscosity(
+    mesh: &Mesh,
+    dofs: &DofMap,
+    pattern: &Pattern,
+    kappa: &[(usize, f64)],
+    matrices: &mut Matrices,
+    residual: &mut Residual,
+) {
+    let nn = pattern.nn;
+    let local: Vec<([f64; MAX_LOCAL], [[f64; MAX_LOCAL]; MAX_LOCAL])> = kappa
+        .par_iter()
+        .map(|&(e, k)| {
+            let conn = mesh.element(e);
+            let mut x = [[0.0; 3]; 8];
+            let mut u = [[0.0; 3]; 8];
+            for (a, &node) in conn.iter().enumerate() {
+                x[a] = mesh.nodes[node];
+                for c in 0..3 {
+                    if let Dof::Fixed(i) = dofs.dof(node, c) {
+                        u[a][c] = dofs.fixed_values[i];
+                    }
+                }
+            }
+            let mut jac = [[0.0; MAX_LOCAL]; MAX_LOCAL];
+            for &(xi, w) in mesh.kind.quadrature() {
+                let pp = crate::element::physical_point(mesh.kind, &x[..nn], xi, w);
+                let (g, dv) = (&pp.dn, pp.dv * k);
+                for a in 0..nn {
+                    for b in 0..nn {
+                        let gg = g[a][0] * g[b][0] + g[a][1] * g[b][1] + g[a][2] * g[b][2];
+                        for i in 0..3 {
+                            jac[NDOF * a + i][NDOF * b + i] += gg * dv;
+                            for j in 0..3 {
+                                jac[NDOF * a + i][NDOF * b + j] += g[a][j] * g[b][i] * dv;
+                            }
+                        }
+                    }
+                }
+            }
+            let mut res = [0.0; MAX_LOCAL];
+            for r in 0..NDOF * nn {
+                res[r] = (0..nn).map(|b| (0..3).map(|c| jac[r][NDOF * b + c] * u[b][c]).sum::<f64>()).sum();
+            }
+            (res, jac)
+        })
+        .collect();
+    for (&(e, _), (res, jac)) in kappa.iter().zip(&local) {
+        scatter(
+            mesh,
+            dofs,
+            pattern,
+            e,
+            res,
+            Some(jac),
+            &mut residual.r_free,
+            &mut residual.r_fixed,
+            Some(matrices),
+        );
+    }
 }
 
 /// Volume of one element (µm³) by its quadrature rule.

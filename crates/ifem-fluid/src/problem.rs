@@ -147,6 +147,8 @@ pub struct StokesFlow {
     solver: LinearSolver,
     /// Residual at zero free unknowns and zero old velocity: `R(x) = K x + r0`.
     r0: Residual,
+    /// Operator and `r0` without any added viscosity (kept once one is set).
+    base: Option<(Matrices, Residual)>,
     warm: Vec<f64>,
 }
 
@@ -183,7 +185,36 @@ impl StokesFlow {
         let symmetric = dt.is_none();
         let ctx = Context { mesh: &disc.mesh, dofs: &disc.dofs, viscosity: params.viscosity };
         let solver = LinearSolver::new(&matrices.k_ff, symmetric, opts, ctx)?;
-        Ok(Self { warm: zero, disc, physics, matrices, solver, r0 })
+        Ok(Self { warm: zero, disc, physics, matrices, solver, r0, base: None })
+    }
+
+    /// Replaces the element-wise added viscosity (Pa·s) in the symmetric-gradient form
+    /// ([`crate::assembly::add_symmetric_viscosity`]) and refreshes the solver (refactor on the
+    /// same pattern). An empty list restores the plain operator. Solves after this call use it.
+    pub fn set_added_viscosity(&mut self, kappa: &[(usize, f64)]) -> Result<(), FluidError> {
+        let n_el = self.disc.mesh.n_elements();
+        if let Some(&(e, k)) = kappa.iter().find(|(e, k)| *e >= n_el || !(k.is_finite() && *k >= 0.0)) {
+            return Err(FluidError::InvalidParameter {
+                field: "added viscosity".into(),
+                reason: format!(
+                    "element {e} (of {n_el}) with κ = {k}: need a valid element and finite κ ≥ 0"
+                ),
+            });
+        }
+        let (m0, r0) = self.base.get_or_insert_with(|| (self.matrices.clone(), self.r0.clone()));
+        self.matrices.k_ff.data_mut().copy_from_slice(m0.k_ff.data());
+        self.matrices.k_x.data_mut().copy_from_slice(m0.k_x.data());
+        self.r0.clone_from(r0);
+        crate::assembly::add_symmetric_viscosity(
+            &self.disc.mesh,
+            &self.disc.dofs,
+            &self.disc.pattern,
+            kappa,
+            &mut self.matrices,
+            &mut self.r0,
+        );
+        let ctx = Context { mesh: &self.disc.mesh, dofs: &self.disc.dofs, viscosity: self.physics.viscosity };
+        self.solver.update(&self.matrices.k_ff, ctx)
     }
 
     /// The solved operator `K_ff`.
@@ -217,7 +248,17 @@ impl StokesFlow {
         }
         let zero = vec![0.0; self.disc.dofs.n_free];
         let state = State { free: &zero, u_old, tau_velocity: &[] };
-        let r = assemble(&self.disc.mesh, &self.disc.dofs, &self.disc.pattern, &self.physics, &state, None);
+        let mut r =
+            assemble(&self.disc.mesh, &self.disc.dofs, &self.disc.pattern, &self.physics, &state, None);
+        if let Some((_, r_base)) = &self.base {
+            // the added viscosity's share of the residual at zero free unknowns
+            for (a, (now, b)) in r.r_free.iter_mut().zip(self.r0.r_free.iter().zip(&r_base.r_free)) {
+                *a += now - b;
+            }
+            for (a, (now, b)) in r.r_fixed.iter_mut().zip(self.r0.r_fixed.iter().zip(&r_base.r_fixed)) {
+                *a += now - b;
+            }
+        }
         self.solve_with_residual(Some(r), loads)
     }
 
