@@ -21,6 +21,8 @@
 
 #![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod cells;
+pub mod coupling;
 pub mod transfer;
 
 use thiserror::Error;
@@ -36,9 +38,40 @@ pub enum CoreError {
         /// Why.
         reason: String,
     },
-    /// The RK approximation failed (too few fluid nodes in a support, ...).
-    #[error("RK transfer: {0}")]
+    /// The RK approximation or the solid failed (too few nodes in a support, inverted element, ...).
+    #[error("RKPM: {0}")]
     Rkpm(#[from] ifem_rkpm::RkpmError),
+    /// The fluid failed (mesh, conditions, linear solver).
+    #[error("fluid: {0}")]
+    Fluid(#[from] ifem_fluid::FluidError),
+    /// The aggregation force failed (coincident nodes, cutoff too large for the box, ...).
+    #[error("aggregation: {0}")]
+    Aggregation(#[from] ifem_aggregation::AggregationError),
+    /// The explicit step would need more sub-steps than allowed.
+    #[error(
+        "explicit coupling: the stable step is {stable:.3e} s, so dt = {dt:.3e} s needs {substeps:.3e} sub-steps \
+         (more than max_substeps = {max}); use integrator = \"semi-implicit\" or a smaller dt"
+    )]
+    ExplicitStepTooLarge {
+        /// Requested step (s).
+        dt: f64,
+        /// Measured stable step (s).
+        stable: f64,
+        /// Sub-steps needed.
+        substeps: f64,
+        /// Allowed sub-steps.
+        max: usize,
+    },
+    /// NaN or divergence detected during a run.
+    #[error("run diverged at step {step} (t = {time:.6e} s): {cause}")]
+    Diverged {
+        /// Step index.
+        step: usize,
+        /// Time (s).
+        time: f64,
+        /// What was detected.
+        cause: String,
+    },
 }
 
 impl CoreError {

@@ -336,6 +336,10 @@ fn scatter(
 ///
 /// Rigid motions cost nothing under this term. It is how an immersed solid's elastic stiffness
 /// enters the fluid operator in the semi-implicit coupling of `ifem-core` (κ = α Δt G).
+///
+/// The PSPG parameter keeps the plasma τ(μ): recomputing it with μ + κ_e (tried) leaves the
+/// pressure inside a stiffened region nearly undetermined (rigid motions are divergence free),
+/// which gave near-zero pivots and twice the volume drift in the coupled step.
 pub fn add_symmetric_viscosity(
     mesh: &Mesh,
     dofs: &DofMap,
@@ -360,24 +364,25 @@ pub fn add_symmetric_viscosity(
                 }
             }
             let mut jac = [[0.0; MAX_LOCAL]; MAX_LOCAL];
+            let mut res = [0.0; MAX_LOCAL];
             for &(xi, w) in mesh.kind.quadrature() {
                 let pp = crate::element::physical_point(mesh.kind, &x[..nn], xi, w);
-                let (g, dv) = (&pp.dn, pp.dv * k);
+                let (g, dv) = (&pp.dn, pp.dv);
                 for a in 0..nn {
                     for b in 0..nn {
                         let gg = g[a][0] * g[b][0] + g[a][1] * g[b][1] + g[a][2] * g[b][2];
                         for i in 0..3 {
-                            jac[NDOF * a + i][NDOF * b + i] += gg * dv;
+                            jac[NDOF * a + i][NDOF * b + i] += k * gg * dv;
                             for j in 0..3 {
-                                jac[NDOF * a + i][NDOF * b + j] += g[a][j] * g[b][i] * dv;
+                                jac[NDOF * a + i][NDOF * b + j] += k * g[a][j] * g[b][i] * dv;
                             }
                         }
                     }
                 }
             }
-            let mut res = [0.0; MAX_LOCAL];
             for r in 0..NDOF * nn {
-                res[r] = (0..nn).map(|b| (0..3).map(|c| jac[r][NDOF * b + c] * u[b][c]).sum::<f64>()).sum();
+                res[r] +=
+                    (0..nn).map(|b| (0..3).map(|c| jac[r][NDOF * b + c] * u[b][c]).sum::<f64>()).sum::<f64>();
             }
             (res, jac)
         })

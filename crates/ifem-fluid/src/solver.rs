@@ -179,8 +179,8 @@ impl LinearSolver {
         let stats = match self {
             LinearSolver::Direct(d) => {
                 x.copy_from_slice(b);
-                d.solve_in_place(x)?;
-                SolveStats::default()
+                let rel = d.solve_refined(k, x, 2)?;
+                SolveStats { iterations: 0, relative_residual: Some(rel) }
             }
             LinearSolver::Iterative { prec, workspace, options } => {
                 let rep = match workspace.lock() {

@@ -54,8 +54,12 @@ pub enum FactorKind {
     Lu,
 }
 
+/// Refinement steps the probe solve may take before its residual is judged.
+const PROBE_REFINEMENT_STEPS: usize = 2;
+
 /// Options of a [`DirectSolver`].
 #[derive(Debug, Clone)]
+
 pub struct DirectOptions {
     /// Threads for faer: 0 = the rayon pool, 1 = sequential.
     pub threads: usize,
@@ -361,6 +365,36 @@ impl DirectSolver {
         Ok(())
     }
 
+    /// Solves `a x = b` in place (`x` holds `b` on entry) with up to `max_steps` steps of
+    /// iterative refinement (`x += A⁻¹(b − A x)`, stopping once ‖b − A x‖/‖b‖ ≤ 1e-13); returns the
+    /// final relative residual. Refinement recovers accuracy lost to a large coefficient contrast
+    /// (e.g. a stiffened region in the fluid operator) at one mat-vec and one solve per step.
+    pub fn solve_refined(&self, a: &CsMat<f64>, x: &mut [f64], max_steps: usize) -> Result<f64> {
+        let b = x.to_vec();
+        self.solve_in_place(x)?;
+        let den = b.iter().map(|q| q * q).sum::<f64>().sqrt();
+        let mut r = vec![0.0; self.n];
+        let mut rel;
+        let mut step = 0;
+        loop {
+            spmv(a, x, &mut r)?;
+            for (ri, bi) in r.iter_mut().zip(&b) {
+                *ri = bi - *ri;
+            }
+            let num = r.iter().map(|q| q * q).sum::<f64>().sqrt();
+            rel = if den > 0.0 { num / den } else { 0.0 };
+            if !rel.is_finite() || rel <= 1e-13 || step == max_steps {
+                break;
+            }
+            self.solve_in_place(&mut r)?;
+            for (xi, di) in x.iter_mut().zip(&r) {
+                *xi += di;
+            }
+            step += 1;
+        }
+        Ok(rel)
+    }
+
     /// Solves with a fixed pseudo-random right-hand side and checks the residual.
     fn probe(&mut self, a: &CsMat<f64>) -> Result<()> {
         let mut state = 0x9e37_79b9_7f4a_7c15u64;
@@ -371,12 +405,7 @@ impl DirectSolver {
             })
             .collect();
         let mut x = b.clone();
-        self.solve_in_place(&mut x)?;
-        let mut ax = vec![0.0; self.n];
-        spmv(a, &x, &mut ax)?;
-        let num: f64 = ax.iter().zip(&b).map(|(p, q)| (p - q) * (p - q)).sum();
-        let den: f64 = b.iter().map(|q| q * q).sum();
-        let rel = if den > 0.0 { (num / den).sqrt() } else { 0.0 };
+        let rel = self.solve_refined(a, &mut x, PROBE_REFINEMENT_STEPS)?;
         self.stats.probe_residual = Some(rel);
         if !rel.is_finite() {
             return Err(LinalgError::SingularFactor);

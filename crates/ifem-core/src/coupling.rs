@@ -1,0 +1,726 @@
+//! The coupled step of the immersed finite element method (paper §2.3, eqs. 12–19) in a sheared
+//! periodic box, with a time integration that is stable at the paper's stiffness.
+//!
+//! Each step, from particle positions xⁿ (unwrapped):
+//!
+//! 1. transfer `W(xⁿ)` (eqs. 18–19, [`crate::transfer`]);
+//! 2. solid forces `F = F_el(xⁿ) + Sᵀ F_agg(S xⁿ)`: the SCNI elastic force of each cell (eq. 14)
+//!    and the cell–cell surface force (eq. 15) at the outer-surface vertices `S x`;
+//! 3. fluid: `B u = f_walls + Wᵀ F` (eqs. 16–17, Stokes);
+//! 4. particles move with the interpolated velocity, `xⁿ⁺¹ = xⁿ + Δt W u` (eq. 11/18).
+//!
+//! **Why an implicit term.** With E ≈ 1e6 Pa and μ = 1e-3 Pa·s the elastic relaxation time is
+//! ~1e-9 s (DESIGN §5); with `B = A` (the plain Stokes operator) the step is stable only if
+//! `λ_max(Δt A⁻¹ K_f) < 2`, `K_f = Wᵀ K W` the solid stiffness seen by the fluid: Δt ≲ 1e-8 s.
+//!
+//! **Semi-implicit step.** `B = A + K̃`, `K̃ = Σ_e κ_e ∫_e 2ε(w):ε(u)` with `κ_e = α Δt G ψ_e`:
+//! the linearized elastic stress increment `Δt G 2ε(u)` of the solid, smeared over the elements
+//! its particles talk to (ψ_e = particle volume per element volume, distributed with the
+//! transfer weights; G = 2(C1 + C2), the small-strain shear modulus of eq. 2). For the linear
+//! problem the amplification of the solid state in the energy norm `‖x‖_K` is
+//! `I − Δt K^{1/2} W B⁻¹ Wᵀ K^{1/2}`, so the step is stable, for any Δt and stiffness, when
+//! `λ_max(Δt B⁻¹ K_f) < 2`. Because every element touching a node that a particle interpolates
+//! from gets a share of κ, a velocity field that `K̃` leaves free (rigid on those elements) is
+//! interpolated rigidly (RK transfer reproduces linear fields) and costs no elastic energy:
+//! `null K̃ ⊆ null K_f`, so a finite α suffices. The step measures
+//! `λ = λ_max(Δt B⁻¹ K_f)` by power iteration (one Stokes solve per iteration, elastic tangent
+//! and aggregation Jacobian included) at the start and every `stability_check_every` steps and
+//! raises α until `λ ≤ 1`. Rigid motions are not touched by `K̃`; the price is an extra
+//! (Kelvin–Voigt-like) damping of the cell's own deformation, which at the paper's stiffness
+//! relaxes in ~1e-9 s anyway. Cost: one refactorization of `B` (same pattern) and one solve per step.
+//!
+//! **Explicit step** (`B = A`, factored once): the stable step `2/λ_max(A⁻¹ K_f)` is measured the
+//! same way; a larger Δt is split into sub-steps, or refused when more than `max_substeps` are needed.
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use nalgebra::{Point3, Vector3};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use ifem_aggregation::{Morse, Periodicity, Surface, SurfaceForceOptions, SurfaceInteraction};
+use ifem_fluid::observables::couette_effective_viscosity;
+use ifem_fluid::{BoundaryConditions, BoxMesh, FlowField, FluidParams, SolverOptions, StokesFlow};
+use ifem_rkpm::material::MooneyRivlin;
+use ifem_rkpm::solid::Parallelism;
+
+use crate::CoreError;
+use crate::cells::{CellModel, Placement};
+use crate::transfer::{FluidCloud, PeriodicAxis, Transfer};
+
+/// Time integration of the solid–fluid coupling.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Integrator {
+    /// Elastic stiffness implicit in the fluid operator (stable at the paper's parameters).
+    SemiImplicit,
+    /// Forces from the start of the step only, sub-stepped to the measured stable step.
+    Explicit,
+}
+
+/// Options of the coupled step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepOptions {
+    /// Time step Δt (s).
+    pub dt: f64,
+    /// Time integration.
+    pub integrator: Integrator,
+    /// Initial factor α of the implicit stiffness (raised automatically when needed).
+    pub stiffening: f64,
+    /// Steps between two stability measurements (power iterations).
+    pub stability_check_every: usize,
+    /// Power iterations per measurement.
+    pub power_iterations: usize,
+    /// Largest number of explicit sub-steps per step before the run is refused.
+    pub max_substeps: usize,
+}
+
+impl Default for StepOptions {
+    fn default() -> Self {
+        Self {
+            dt: 1e-3,
+            integrator: Integrator::SemiImplicit,
+            stiffening: 1.0,
+            stability_check_every: 50,
+            power_iterations: 12,
+            max_substeps: 1000,
+        }
+    }
+}
+
+/// The sheared box of the paper's §3 (Fig. 4b): `[0, Lx] × [−H/2, H/2] × [−Lz/2, Lz/2]`, walls
+/// `y = ±H/2` moving at `±γ̇ H/2` along x, periodic in x and z.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ShearBox {
+    /// Box size (µm).
+    pub size: [f64; 3],
+    /// Hex8 elements along x, y, z.
+    pub elements: [usize; 3],
+    /// Shear rate γ̇ (1/s).
+    pub shear_rate: f64,
+    /// Plasma viscosity μ (Pa·s).
+    pub viscosity: f64,
+}
+
+impl ShearBox {
+    /// Wall speed U0 = γ̇ H / 2 (µm/s).
+    pub fn wall_speed(&self) -> f64 {
+        0.5 * self.shear_rate * self.size[1]
+    }
+}
+
+/// Cells of a run and their physics.
+pub struct CellSet {
+    /// Shared reference cell.
+    pub model: Arc<CellModel>,
+    /// Material of every cell.
+    pub material: MooneyRivlin,
+    /// Particle positions of each cell (µm, unwrapped).
+    pub positions: Vec<Vec<Point3<f64>>>,
+}
+
+/// How many times each kind of work was done (a switched-off effect stays at zero).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct Counters {
+    /// Fluid solves (including those of stability measurements).
+    pub fluid_solves: usize,
+    /// Refactorizations of the fluid operator.
+    pub factorizations: usize,
+    /// Transfer matrices built.
+    pub transfers: usize,
+    /// Elastic force evaluations (all cells at once).
+    pub solid_evaluations: usize,
+    /// Neighbour searches of the aggregation force.
+    pub neighbour_searches: usize,
+    /// Stability measurements.
+    pub stability_checks: usize,
+}
+
+/// Wall-clock seconds spent per part of the step (accumulated).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct Breakdown {
+    /// Fluid: assembly of the implicit term, refactorization, solves.
+    pub fluid: f64,
+    /// Transfer matrices, spreading and interpolation.
+    pub transfer: f64,
+    /// Elastic forces.
+    pub solid: f64,
+    /// Aggregation forces.
+    pub aggregation: f64,
+    /// Stability measurements.
+    pub stability: f64,
+}
+
+/// What one step measured.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StepReport {
+    /// Time at the end of the step (s).
+    pub time: f64,
+    /// Effective viscosity of eq. 20 from the wall reactions (Pa·s).
+    pub mu_eff: f64,
+    /// Adhesion energy (aJ; negative when bound).
+    pub adhesion_energy: f64,
+    /// Elastic energy of all cells (aJ).
+    pub elastic_energy: f64,
+    /// Enclosed volume of each cell over its initial volume.
+    pub relative_volumes: Vec<f64>,
+    /// Centre of each cell (µm, unwrapped).
+    pub centers: Vec<[f64; 3]>,
+    /// Disc axis of each cell.
+    pub axes: Vec<[f64; 3]>,
+    /// Rigid angular velocity of each cell (1/s).
+    pub spins: Vec<[f64; 3]>,
+    /// Sub-steps taken (explicit mode; 1 otherwise).
+    pub substeps: usize,
+    /// Factor α of the implicit stiffness in use.
+    pub stiffening: f64,
+    /// Last measured λ_max(Δt B⁻¹ K_f) (stability number; < 2 is stable).
+    pub stability_number: Option<f64>,
+}
+
+/// A sheared box of plasma with immersed cells.
+pub struct ShearSimulation {
+    /// The fluid.
+    pub flow: StokesFlow,
+    /// The box.
+    pub shear: ShearBox,
+    /// Cells (`None`: plasma only).
+    pub cells: Option<CellSet>,
+    /// Aggregation (`None`: off).
+    pub aggregation: Option<SurfaceInteraction<Morse>>,
+    /// Step options.
+    pub options: StepOptions,
+    /// Work counters.
+    pub counters: Counters,
+    /// Time per part.
+    pub breakdown: Breakdown,
+    /// Current time (s).
+    pub time: f64,
+    /// Steps taken.
+    pub steps: usize,
+    cloud: Option<FluidCloud>,
+    elements_of: Vec<Vec<usize>>,
+    element_volume: Vec<f64>,
+    initial_volumes: Vec<f64>,
+    alpha: f64,
+    explicit_substeps: Option<usize>,
+    last_lambda: Option<f64>,
+    plain_field: Option<FlowField>,
+}
+
+/// Forces of one configuration.
+struct Forces {
+    particles: Vec<[f64; 3]>,
+    adhesion_energy: f64,
+    elastic_energy: f64,
+}
+
+fn check_positive(field: &str, v: f64, unit: &str) -> Result<(), CoreError> {
+    if v > 0.0 && v.is_finite() {
+        Ok(())
+    } else {
+        Err(CoreError::invalid(field, format!("must be positive and finite ({unit}), got {v}")))
+    }
+}
+
+impl ShearSimulation {
+    /// Sets up the box, the fluid operator, and the cells at `placements`.
+    pub fn new(
+        shear: ShearBox,
+        cells: Option<(Arc<CellModel>, MooneyRivlin, Vec<Placement>)>,
+        aggregation: Option<(Morse, f64)>,
+        options: StepOptions,
+        solver: &SolverOptions,
+    ) -> Result<Self, CoreError> {
+        check_positive("time.dt_s", options.dt, "s")?;
+        check_positive("flow.shear_rate_per_s", shear.shear_rate, "1/s")?;
+        check_positive("flow.viscosity_pa_s", shear.viscosity, "Pa·s")?;
+        for (i, &l) in shear.size.iter().enumerate() {
+            check_positive(&format!("domain.size_um[{i}]"), l, "µm")?;
+        }
+        if shear.elements.iter().any(|&n| n == 0) {
+            return Err(CoreError::invalid("domain.elements", "need at least one element per axis"));
+        }
+        check_positive("numerics.stiffening", options.stiffening, "dimensionless")?;
+        let [lx, ly, lz] = shear.size;
+        let mesh = BoxMesh::centered(shear.size, shear.elements)?.build();
+        let bc = BoundaryConditions::couette_box(shear.wall_speed(), [0.5 * lx, 0.0, 0.0]);
+        let params = FluidParams { viscosity: shear.viscosity, ..Default::default() };
+        let flow = StokesFlow::new(mesh, bc, params, None, solver)?;
+        let mut sim = Self {
+            flow,
+            shear,
+            cells: None,
+            aggregation: None,
+            options,
+            counters: Counters { factorizations: 1, ..Default::default() },
+            breakdown: Breakdown::default(),
+            time: 0.0,
+            steps: 0,
+            cloud: None,
+            elements_of: Vec::new(),
+            element_volume: Vec::new(),
+            initial_volumes: Vec::new(),
+            alpha: options.stiffening,
+            explicit_substeps: None,
+            last_lambda: None,
+            plain_field: None,
+        };
+        let Some((model, material, placements)) = cells.filter(|(_, _, p)| !p.is_empty()) else {
+            return Ok(sim);
+        };
+        crate::cells::check_placements(&model, &placements, 0.5 * ly, [lx, lz])?;
+        let mesh = &sim.flow.disc.mesh;
+        let master = &sim.flow.disc.dofs.master;
+        let periodic = [
+            PeriodicAxis { axis: 0, lo: 0.0, length: lx },
+            PeriodicAxis { axis: 2, lo: -0.5 * lz, length: lz },
+        ];
+        sim.cloud = Some(FluidCloud::new(mesh, master, &periodic, 1.6)?);
+        let mut elements_of = vec![Vec::new(); mesh.n_nodes()];
+        for e in 0..mesh.n_elements() {
+            for &n in mesh.element(e) {
+                elements_of[master[n]].push(e);
+            }
+        }
+        for list in &mut elements_of {
+            list.sort_unstable();
+            list.dedup();
+        }
+        sim.element_volume = (0..mesh.n_elements())
+            .map(|e| {
+                let x: Vec<[f64; 3]> = mesh.element(e).iter().map(|&n| mesh.nodes[n]).collect();
+                ifem_fluid::assembly::element_volume(mesh.kind, &x)
+            })
+            .collect();
+        sim.elements_of = elements_of;
+        let positions: Vec<_> = placements.iter().map(|p| model.place(p)).collect();
+        sim.initial_volumes = positions.iter().map(|x| model.enclosed_volume(x)).collect();
+        sim.cells = Some(CellSet { model, material, positions });
+        if let Some((morse, cutoff)) = aggregation {
+            let opts = SurfaceForceOptions {
+                cutoff,
+                periodicity: Periodicity { x: Some(lx), z: Some(lz) },
+                parallel: true,
+            };
+            sim.aggregation = Some(SurfaceInteraction::new(morse, opts)?);
+        }
+        Ok(sim)
+    }
+
+    /// Number of cells.
+    pub fn n_cells(&self) -> usize {
+        self.cells.as_ref().map_or(0, |c| c.positions.len())
+    }
+
+    /// All particle positions, cell after cell.
+    fn all_positions(&self) -> Vec<Point3<f64>> {
+        self.cells.as_ref().map_or(Vec::new(), |c| c.positions.iter().flatten().copied().collect())
+    }
+
+    /// Forces on all particles at the current positions (pN).
+    fn forces(&mut self) -> Result<Forces, CoreError> {
+        let cells = self.cells.as_ref().expect("cells");
+        let model = &cells.model;
+        let n = model.n_nodes();
+        let t0 = Instant::now();
+        let per_cell: Result<Vec<(Vec<Vector3<f64>>, f64)>, CoreError> = cells
+            .positions
+            .par_iter()
+            .map(|x| {
+                let f = model.solid.elastic_force(&cells.material, x, Parallelism::Serial)?;
+                let e = model.solid.energy(&cells.material, x, Parallelism::Serial)?;
+                Ok((f, e))
+            })
+            .collect();
+        let per_cell = per_cell?;
+        self.counters.solid_evaluations += 1;
+        let elastic_energy = per_cell.iter().map(|(_, e)| e).sum();
+        let mut f: Vec<Vector3<f64>> = per_cell.into_iter().flat_map(|(f, _)| f).collect();
+        self.breakdown.solid += t0.elapsed().as_secs_f64();
+        let mut adhesion_energy = 0.0;
+        if let Some(agg) = &self.aggregation {
+            let t1 = Instant::now();
+            let (points, areas, ids) = self.surface_arrays()?;
+            let s = Surface::new(&points, &areas, &ids);
+            let r = agg.compute(&s)?;
+            self.counters.neighbour_searches += 1;
+            adhesion_energy = r.energy;
+            let ns = model.n_surface();
+            for (c, chunk) in r.forces.chunks(ns).enumerate() {
+                model.add_surface_forces(chunk, &mut f[c * n..(c + 1) * n]);
+            }
+            self.breakdown.aggregation += t1.elapsed().as_secs_f64();
+        }
+        if f.iter().any(|v| !v.iter().all(|c| c.is_finite())) {
+            return Err(CoreError::Diverged {
+                step: self.steps,
+                time: self.time,
+                cause: "non-finite solid force".into(),
+            });
+        }
+        Ok(Forces { particles: f.iter().map(|v| [v.x, v.y, v.z]).collect(), adhesion_energy, elastic_energy })
+    }
+
+    /// Surface points, areas and cell ids of all cells.
+    #[allow(clippy::type_complexity)]
+    fn surface_arrays(&self) -> Result<(Vec<[f64; 3]>, Vec<f64>, Vec<usize>), CoreError> {
+        let cells = self.cells.as_ref().expect("cells");
+        let model = &cells.model;
+        let mut points = Vec::new();
+        let mut areas = Vec::new();
+        let mut ids = Vec::new();
+        for (c, x) in cells.positions.iter().enumerate() {
+            let s = model.surface_positions(x);
+            let (_, a) = model.membrane.surface_normals_and_areas(&s)?;
+            points.extend(s.iter().map(|p| [p.x, p.y, p.z]));
+            areas.extend(a);
+            ids.extend(std::iter::repeat_n(c, s.len()));
+        }
+        Ok((points, areas, ids))
+    }
+
+    /// Nodal loads over all mesh nodes from values on the masters.
+    fn pad(&self, b: Vec<[f64; 3]>) -> Vec<[f64; 3]> {
+        let mut loads = b;
+        loads.resize(self.flow.disc.mesh.n_nodes(), [0.0; 3]);
+        loads
+    }
+
+    /// The implicit stiffness κ_e = α Δt G ψ_e (Pa·s) on the elements the particles talk to.
+    fn stiffening(&self, t: &Transfer, dt: f64) -> Vec<(usize, f64)> {
+        let cells = self.cells.as_ref().expect("cells");
+        let g = 2.0 * (cells.material.c1 + cells.material.c2);
+        let vols = &cells.model.membrane.volumes;
+        let n = vols.len();
+        let mut acc = vec![0.0; self.element_volume.len()];
+        for i in 0..t.w.rows() {
+            let row = t.w.outer_view(i).expect("row");
+            let total: f64 = row.iter().map(|(_, w)| w.abs()).sum();
+            if total == 0.0 {
+                continue;
+            }
+            let share = self.alpha * dt * g * vols[i % n] / total;
+            for (j, &w) in row.iter() {
+                let els = &self.elements_of[j];
+                let c = share * w.abs() / els.len() as f64;
+                for &e in els {
+                    acc[e] += c;
+                }
+            }
+        }
+        acc.iter()
+            .enumerate()
+            .filter(|(_, k)| **k > 0.0)
+            .map(|(e, k)| (e, k / self.element_volume[e]))
+            .collect()
+    }
+
+    /// Fluid velocity of a solve, on the masters.
+    fn master_velocity(&self, f: &FlowField) -> Vec<[f64; 3]> {
+        let n = self
+            .cloud
+            .as_ref()
+            .map_or(0, |_| self.flow.disc.dofs.master.iter().copied().max().map_or(0, |m| m + 1));
+        f.velocity[..n].to_vec()
+    }
+
+    /// λ_max(h B⁻¹ K_f), `K_f = Wᵀ (K_el − Sᵀ J_agg S) W`, by power iteration with the current
+    /// fluid operator `B` (one solve per iteration).
+    fn stiff_spectral_radius(&mut self, t: &Transfer, h: f64) -> Result<f64, CoreError> {
+        let t0 = Instant::now();
+        let cells = self.cells.as_ref().expect("cells");
+        let model = cells.model.clone();
+        let n = model.n_nodes();
+        let tangents: Result<Vec<_>, CoreError> = cells
+            .positions
+            .par_iter()
+            .map(|x| Ok(model.solid.tangent(&cells.material, x, Parallelism::Serial)?))
+            .collect();
+        let tangents = tangents?;
+        let jac = match &self.aggregation {
+            Some(agg) => {
+                let (points, areas, ids) = self.surface_arrays()?;
+                self.counters.neighbour_searches += 1;
+                Some(agg.jacobian(&Surface::new(&points, &areas, &ids))?)
+            }
+            None => None,
+        };
+        let background = self.flow.solve(None)?;
+        self.counters.fluid_solves += 1;
+        let u0 = self.master_velocity(&background);
+        let nm = u0.len();
+        // deterministic start vector with all components
+        let mut v: Vec<[f64; 3]> = (0..nm)
+            .map(|j| {
+                let s = (j as f64 * 0.618_033_988_75).fract();
+                [s - 0.5, (s * 7.0).fract() - 0.5, (s * 13.0).fract() - 0.5]
+            })
+            .collect();
+        let norm = |v: &[[f64; 3]]| v.iter().flatten().map(|a| a * a).sum::<f64>().sqrt();
+        let mut lambda = 0.0;
+        for _ in 0..self.options.power_iterations {
+            let nv = norm(&v);
+            if nv == 0.0 {
+                break;
+            }
+            let s = t.interpolate(&v)?;
+            let mut k = vec![[0.0; 3]; s.len()];
+            for (c, tan) in tangents.iter().enumerate() {
+                let sc: Vec<Vector3<f64>> = s[c * n..(c + 1) * n].iter().map(|a| Vector3::from(*a)).collect();
+                let kc = tan.mul_vec(&sc)?;
+                for (i, kv) in kc.iter().enumerate() {
+                    k[c * n + i] = [kv.x, kv.y, kv.z];
+                }
+            }
+            if let Some(jac) = &jac {
+                // −Sᵀ J S s
+                let ss: Vec<[f64; 3]> = cells
+                    .positions
+                    .iter()
+                    .enumerate()
+                    .flat_map(|(c, _)| {
+                        let sc: Vec<Point3<f64>> =
+                            s[c * n..(c + 1) * n].iter().map(|a| Point3::from(*a)).collect();
+                        model.surface_positions(&sc).into_iter().map(|p| [p.x, p.y, p.z])
+                    })
+                    .collect();
+                let js = jac.apply(&ss)?;
+                let ns = model.n_surface();
+                let mut kv: Vec<Vector3<f64>> = vec![Vector3::zeros(); s.len()];
+                for (c, chunk) in js.chunks(ns).enumerate() {
+                    let neg: Vec<[f64; 3]> = chunk.iter().map(|a| [-a[0], -a[1], -a[2]]).collect();
+                    model.add_surface_forces(&neg, &mut kv[c * n..(c + 1) * n]);
+                }
+                for (a, b) in k.iter_mut().zip(&kv) {
+                    for d in 0..3 {
+                        a[d] += b[d];
+                    }
+                }
+            }
+            // F = −K s is the force increment; the response velocity is B⁻¹ Wᵀ(K s) up to sign
+            let b = self.pad(t.spread(&k)?);
+            let f = self.flow.solve(Some(&b))?;
+            self.counters.fluid_solves += 1;
+            let u = self.master_velocity(&f);
+            let w: Vec<[f64; 3]> = u
+                .iter()
+                .zip(&u0)
+                .map(|(a, b)| [h * (a[0] - b[0]), h * (a[1] - b[1]), h * (a[2] - b[2])])
+                .collect();
+            lambda = norm(&w) / nv;
+            let nw = norm(&w);
+            if nw == 0.0 {
+                break;
+            }
+            v = w.iter().map(|a| [a[0] / nw, a[1] / nw, a[2] / nw]).collect();
+        }
+        self.counters.stability_checks += 1;
+        self.breakdown.stability += t0.elapsed().as_secs_f64();
+        Ok(lambda)
+    }
+
+    /// The stability number λ_max(Δt B⁻¹ K_f) at the current state and operator.
+    pub fn stability_number(&mut self) -> Result<f64, CoreError> {
+        let x = self.all_positions();
+        let t = self.cloud.as_ref().expect("cells").transfer(&x)?;
+        if self.options.integrator == Integrator::SemiImplicit {
+            let kappa = self.stiffening(&t, self.options.dt);
+            self.flow.set_added_viscosity(&kappa)?;
+            self.counters.factorizations += 1;
+        }
+        self.stiff_spectral_radius(&t, self.options.dt)
+    }
+
+    /// Advances one step of Δt (explicit mode: in sub-steps).
+    pub fn step(&mut self) -> Result<StepReport, CoreError> {
+        if self.cells.is_none() {
+            let t0 = Instant::now();
+            if self.plain_field.is_none() {
+                self.plain_field = Some(self.flow.solve(None)?);
+                self.counters.fluid_solves += 1;
+            }
+            self.breakdown.fluid += t0.elapsed().as_secs_f64();
+            self.time += self.options.dt;
+            self.steps += 1;
+            let f = self.plain_field.as_ref().expect("solved");
+            let mu = self.mu_eff(f)?;
+            return Ok(self.report(mu, 0.0, 0.0, Vec::new(), 1));
+        }
+        let dt = self.options.dt;
+        let check_due = self.steps % self.options.stability_check_every.max(1) == 0;
+        let (substeps, h) = match self.options.integrator {
+            Integrator::SemiImplicit => (1, dt),
+            Integrator::Explicit => {
+                if check_due || self.explicit_substeps.is_none() {
+                    let x = self.all_positions();
+                    let t = self.cloud.as_ref().expect("cells").transfer(&x)?;
+                    self.counters.transfers += 1;
+                    let lambda1 = self.stiff_spectral_radius(&t, 1.0)?;
+                    let stable = 2.0 / lambda1.max(f64::MIN_POSITIVE);
+                    let m = (dt / (0.8 * stable)).ceil().max(1.0);
+                    if m > self.options.max_substeps as f64 {
+                        return Err(CoreError::ExplicitStepTooLarge {
+                            dt,
+                            stable,
+                            substeps: m,
+                            max: self.options.max_substeps,
+                        });
+                    }
+                    self.explicit_substeps = Some(m as usize);
+                    self.last_lambda = Some(dt / m * lambda1);
+                }
+                let m = self.explicit_substeps.expect("set");
+                (m, dt / m as f64)
+            }
+        };
+        let mut last = None;
+        for _ in 0..substeps {
+            last = Some(self.substep(h, check_due)?);
+        }
+        let (mu, adhesion, elastic, spins) = last.expect("at least one sub-step");
+        self.time += dt;
+        self.steps += 1;
+        Ok(self.report(mu, adhesion, elastic, spins, substeps))
+    }
+
+    /// One coupled update of length `h`.
+    fn substep(&mut self, h: f64, check_due: bool) -> Result<(f64, f64, f64, Vec<[f64; 3]>), CoreError> {
+        let x = self.all_positions();
+        let t0 = Instant::now();
+        let t = self.cloud.as_ref().expect("cells").transfer(&x)?;
+        self.counters.transfers += 1;
+        self.breakdown.transfer += t0.elapsed().as_secs_f64();
+        let forces = self.forces()?;
+        let t1 = Instant::now();
+        let loads = self.pad(t.spread(&forces.particles)?);
+        self.breakdown.transfer += t1.elapsed().as_secs_f64();
+        if self.options.integrator == Integrator::SemiImplicit {
+            let t2 = Instant::now();
+            let kappa = self.stiffening(&t, h);
+            self.flow.set_added_viscosity(&kappa)?;
+            self.counters.factorizations += 1;
+            self.breakdown.fluid += t2.elapsed().as_secs_f64();
+            if check_due {
+                for _ in 0..6 {
+                    let lambda = self.stiff_spectral_radius(&t, h)?;
+                    self.last_lambda = Some(lambda);
+                    if lambda <= 1.0 {
+                        break;
+                    }
+                    self.alpha *= 1.5 * lambda;
+                    let t3 = Instant::now();
+                    let kappa = self.stiffening(&t, h);
+                    self.flow.set_added_viscosity(&kappa)?;
+                    self.counters.factorizations += 1;
+                    self.breakdown.fluid += t3.elapsed().as_secs_f64();
+                }
+            }
+        }
+        let t4 = Instant::now();
+        let field = self.flow.solve(Some(&loads))?;
+        self.counters.fluid_solves += 1;
+        self.breakdown.fluid += t4.elapsed().as_secs_f64();
+        let t5 = Instant::now();
+        let v = t.interpolate(&self.master_velocity(&field))?;
+        self.breakdown.transfer += t5.elapsed().as_secs_f64();
+        let mu = self.mu_eff(&field)?;
+        let cells = self.cells.as_mut().expect("cells");
+        let n = cells.model.n_nodes();
+        let mut spins = Vec::with_capacity(cells.positions.len());
+        for (c, xc) in cells.positions.iter_mut().enumerate() {
+            let vc = &v[c * n..(c + 1) * n];
+            let w = move_particles(&cells.model, xc, vc, h);
+            spins.push([w.x, w.y, w.z]);
+        }
+        if cells.positions.iter().flatten().any(|p| !p.iter().all(|c| c.is_finite())) || !mu.is_finite() {
+            return Err(CoreError::Diverged {
+                step: self.steps,
+                time: self.time,
+                cause: "non-finite particle position or wall force".into(),
+            });
+        }
+        Ok((mu, forces.adhesion_energy, forces.elastic_energy, spins))
+    }
+
+    fn mu_eff(&self, f: &FlowField) -> Result<f64, CoreError> {
+        let top = self.flow.disc.reaction_on(f, "y+")?;
+        let bottom = self.flow.disc.reaction_on(f, "y-")?;
+        let [lx, ly, lz] = self.shear.size;
+        Ok(couette_effective_viscosity(top[0], bottom[0], 0.5 * ly, lx * lz, self.shear.wall_speed()))
+    }
+
+    fn report(
+        &self,
+        mu_eff: f64,
+        adhesion_energy: f64,
+        elastic_energy: f64,
+        spins: Vec<[f64; 3]>,
+        substeps: usize,
+    ) -> StepReport {
+        let (mut relative_volumes, mut centers, mut axes) = (Vec::new(), Vec::new(), Vec::new());
+        if let Some(cells) = &self.cells {
+            for (x, v0) in cells.positions.iter().zip(&self.initial_volumes) {
+                relative_volumes.push(cells.model.enclosed_volume(x) / v0);
+                let c = cells.model.center(x);
+                centers.push([c.x, c.y, c.z]);
+                let a = cells.model.axis(x);
+                axes.push([a.x, a.y, a.z]);
+            }
+        }
+        StepReport {
+            time: self.time,
+            mu_eff,
+            adhesion_energy,
+            elastic_energy,
+            relative_volumes,
+            centers,
+            axes,
+            spins,
+            substeps,
+            stiffening: self.alpha,
+            stability_number: self.last_lambda,
+        }
+    }
+
+    /// The total force the current configuration's particles exert, and the total load it puts on
+    /// the fluid (pN): equal, since spreading is the adjoint of interpolation.
+    pub fn force_balance(&mut self) -> Result<([f64; 3], [f64; 3]), CoreError> {
+        let x = self.all_positions();
+        let t = self.cloud.as_ref().expect("cells").transfer(&x)?;
+        let f = self.forces()?;
+        let b = t.spread(&f.particles)?;
+        let sum = |v: &[[f64; 3]]| {
+            v.iter().fold([0.0; 3], |mut s, a| {
+                for d in 0..3 {
+                    s[d] += a[d];
+                }
+                s
+            })
+        };
+        Ok((sum(&f.particles), sum(&b)))
+    }
+}
+
+/// Moves a cell's particles with velocities `v` over `h` (eq. 18 integrated in time) and returns
+/// the cell's rigid angular velocity. The velocity is split into the least-squares rigid part
+/// `V + ω × (x − c)` and the rest; the rigid part is applied exactly (rotation by `|ω| h` about
+/// `ω`), the rest by forward Euler. A plain Euler update `x += h v` would stretch a rotating cell
+/// by `(1 + (ω h)²)` in area per step — at ω = 1 1/s and h = 20 ms a 0.9 % volume gain in
+/// 40 steps, measured before this split.
+pub fn move_particles(model: &CellModel, x: &mut [Point3<f64>], v: &[[f64; 3]], h: f64) -> Vector3<f64> {
+    let c = model.center(x);
+    let w = model.angular_velocity(x, v);
+    let vols = &model.membrane.volumes;
+    let total: f64 = vols.iter().sum();
+    let vc: Vector3<f64> =
+        v.iter().zip(vols).map(|(a, m)| Vector3::from(*a) * *m).sum::<Vector3<f64>>() / total;
+    let rot = nalgebra::Rotation3::new(w * h);
+    for (p, vi) in x.iter_mut().zip(v) {
+        let r = *p - c;
+        let deformation = Vector3::from(*vi) - vc - w.cross(&r);
+        *p = c + vc * h + rot * r + deformation * h;
+    }
+    w
+}
