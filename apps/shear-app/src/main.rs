@@ -1,40 +1,62 @@
-//! shear-app: a sheared box of plasma (paper §3.2, Fig. 4b) and its effective viscosity by eq. 20.
+//! shear-app: red cells in the paper's sheared box (§3.1–3.2) and the effective viscosity of
+//! eq. 20, the adhesion energy and the cells' motion over time.
 //!
-//! First version (no cells yet): the paper's 32 × 20 × 10 µm box, walls at ±U0 in x, periodic
-//! in x and z, shear rate 0.5 1/s by default. Logs go to stderr; `--json` prints one JSON object
-//! on stdout.
+//! `cargo run --release -p shear-app` runs the embedded default scene (`scenes/default.toml`);
+//! `--scene FILE` runs any scene. Logs go to stderr; `--json` prints one JSON summary on stdout.
+//! Observables are written to `<out>/observables.csv` and the summary to `<out>/summary.json`.
 
+use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
 use clap::Parser;
-use ifem_fluid::observables::couette_effective_viscosity;
-use ifem_fluid::{Axis, BoundaryConditions, BoxMesh, FluidParams, SolverKind, SolverOptions, StokesFlow};
-use serde::Serialize;
+use ifem_core::run::Run;
+use ifem_core::scene::Scene;
+use ifem_fluid::{SolverKind, SolverOptions};
 
-/// Sheared box of plasma: effective viscosity by the paper's eq. 20.
+/// The embedded default scene.
+const DEFAULT_SCENE: &str = include_str!("../scenes/default.toml");
+
+/// Red cells in a sheared box: effective viscosity (eq. 20), adhesion energy, cell motion.
 #[derive(Debug, Parser)]
 #[command(version, about)]
 struct Args {
-    /// Shear rate γ̇ (1/s); the walls move at ±U0 = ±γ̇ H.
-    #[arg(long, default_value_t = 0.5, allow_negative_numbers = true)]
-    shear_rate: f64,
-    /// Elements along x, y, z.
-    #[arg(long, value_delimiter = ',', default_values_t = [32, 24, 10])]
-    elements: Vec<usize>,
-    /// Element size ratio between the outer region and the refined band |y| < 3 µm around the
-    /// shear plane (1 = uniform mesh).
-    #[arg(long, default_value_t = 2.0, allow_negative_numbers = true)]
-    band_refinement: f64,
-    /// Plasma viscosity (Pa·s); the paper's 0.01 poise.
-    #[arg(long, default_value_t = 1.0e-3, allow_negative_numbers = true)]
-    viscosity: f64,
+    /// Scene file (TOML); default: the embedded 2-cell rouleau (scenes/default.toml).
+    #[arg(long)]
+    scene: Option<PathBuf>,
+    /// Output directory (overrides the scene's output.dir).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Overrides flow.shear_rate_per_s (1/s).
+    #[arg(long, allow_negative_numbers = true)]
+    shear_rate: Option<f64>,
+    /// Overrides flow.viscosity_pa_s (Pa·s).
+    #[arg(long, allow_negative_numbers = true)]
+    viscosity: Option<f64>,
+    /// Overrides domain.elements: NX,NY,NZ.
+    #[arg(long, value_delimiter = ',')]
+    elements: Option<Vec<usize>>,
+    /// Overrides domain.band_ratio (element size ratio outside/inside the refined band; 1 = uniform).
+    #[arg(long, allow_negative_numbers = true)]
+    band_refinement: Option<f64>,
+    /// Overrides time.end_s (s).
+    #[arg(long, allow_negative_numbers = true)]
+    end_time: Option<f64>,
+    /// Overrides time.dt_s (s).
+    #[arg(long, allow_negative_numbers = true)]
+    dt: Option<f64>,
+    /// Remove all cells (plasma only: µ_eff = µ).
+    #[arg(long)]
+    no_cells: bool,
     /// Linear solver: auto, direct or iterative.
     #[arg(long, default_value = "auto", value_parser = parse_solver)]
     solver: SolverKind,
     /// Print one JSON object on stdout (logs stay on stderr).
     #[arg(long)]
     json: bool,
+    /// No log lines on stderr.
+    #[arg(long)]
+    quiet: bool,
 }
 
 fn parse_solver(s: &str) -> Result<SolverKind, String> {
@@ -46,111 +68,115 @@ fn parse_solver(s: &str) -> Result<SolverKind, String> {
     }
 }
 
-/// The paper's shear box (§3.2): 32 × 20 × 10 µm.
-const BOX_UM: [f64; 3] = [32.0, 20.0, 10.0];
+fn positive(name: &str, v: Option<f64>, unit: &str) -> Result<()> {
+    if let Some(v) = v {
+        anyhow::ensure!(v > 0.0 && v.is_finite(), "{name} must be positive and finite ({unit}), got {v}");
+    }
+    Ok(())
+}
 
-#[derive(Debug, Serialize)]
-struct Summary {
-    mu_eff_pa_s: f64,
-    mu_plasma_pa_s: f64,
-    mu_relative: f64,
-    shear_rate_per_s: f64,
-    wall_speed_um_per_s: f64,
-    wall_force_top_pn: f64,
-    wall_force_bottom_pn: f64,
-    box_um: [f64; 3],
-    mesh_nodes: usize,
-    mesh_elements: usize,
-    unknowns: usize,
-    solver: String,
-    cells: usize,
-    parameter_set: &'static str,
-    setup_seconds: f64,
-    solve_seconds: f64,
+fn scene(args: &Args) -> Result<Scene> {
+    let text = match &args.scene {
+        Some(p) => std::fs::read_to_string(p).with_context(|| format!("reading scene {}", p.display()))?,
+        None => DEFAULT_SCENE.to_string(),
+    };
+    let name = args.scene.as_ref().map_or("embedded default scene".into(), |p| p.display().to_string());
+    let mut s = Scene::from_toml(&text).with_context(|| format!("scene {name}"))?;
+    positive("--shear-rate", args.shear_rate, "1/s")?;
+    positive("--viscosity", args.viscosity, "Pa·s")?;
+    positive("--end-time", args.end_time, "s")?;
+    positive("--dt", args.dt, "s")?;
+    if let Some(r) = args.band_refinement {
+        anyhow::ensure!(r >= 1.0 && r.is_finite(), "--band-refinement must be a finite ratio >= 1, got {r}");
+        s.domain.band_ratio = r;
+    }
+    if let Some(e) = &args.elements {
+        anyhow::ensure!(
+            e.len() == 3 && e.iter().all(|&n| n >= 1),
+            "--elements needs three positive counts NX,NY,NZ, got {e:?}"
+        );
+        s.domain.elements = [e[0], e[1], e[2]];
+    }
+    if let Some(v) = args.shear_rate {
+        s.flow.shear_rate_per_s = v;
+    }
+    if let Some(v) = args.viscosity {
+        s.flow.viscosity_pa_s = v;
+    }
+    if let Some(v) = args.end_time {
+        s.time.end_s = v;
+        s.time.average_from_s = s.time.average_from_s.min(0.5 * v);
+    }
+    if let Some(v) = args.dt {
+        s.time.dt_s = v;
+    }
+    if args.no_cells {
+        s.cells.place.clear();
+        s.cells.rouleau.clear();
+    }
+    s.validate().context("scene after command-line overrides")?;
+    Ok(s)
 }
 
 fn main() -> Result<()> {
     let args = Args::parse();
-    anyhow::ensure!(
-        args.shear_rate > 0.0 && args.shear_rate.is_finite(),
-        "--shear-rate must be positive and finite (1/s), got {}",
-        args.shear_rate
-    );
-    anyhow::ensure!(
-        args.elements.len() == 3 && args.elements.iter().all(|&n| n >= 1),
-        "--elements needs three positive counts NX,NY,NZ, got {:?}",
-        args.elements
-    );
-    anyhow::ensure!(
-        args.viscosity > 0.0 && args.viscosity.is_finite(),
-        "--viscosity must be positive and finite (Pa·s), got {}",
-        args.viscosity
-    );
-    anyhow::ensure!(
-        args.band_refinement >= 1.0 && args.band_refinement.is_finite(),
-        "--band-refinement must be a finite ratio >= 1 (1 = uniform mesh), got {}",
-        args.band_refinement
-    );
-    let half_height = 0.5 * BOX_UM[1];
-    let u0 = args.shear_rate * half_height;
-    let [nx, ny, nz] = [args.elements[0], args.elements[1], args.elements[2]];
-    let y_axis = if args.band_refinement > 1.0 {
-        Axis::refined_band(-half_height, half_height, ny, 0.0, 3.0, args.band_refinement)
-    } else {
-        Axis::uniform(-half_height, half_height, ny)
-    }
-    .context("building the y axis of the mesh")?;
-    let mesh = BoxMesh::new(
-        Axis::uniform(0.0, BOX_UM[0], nx)?,
-        y_axis,
-        Axis::uniform(-0.5 * BOX_UM[2], 0.5 * BOX_UM[2], nz)?,
-    )
-    .build();
-    let (n_nodes, n_elements) = (mesh.n_nodes(), mesh.n_elements());
-    eprintln!(
-        "shear-app: box {:?} µm, {nx}×{ny}×{nz} hex8 elements ({n_nodes} nodes), shear rate {} 1/s, walls at ±{u0} µm/s",
-        BOX_UM, args.shear_rate
-    );
-    let params = FluidParams { viscosity: args.viscosity, ..Default::default() };
-    let re = params.density * u0 * BOX_UM[1] / params.viscosity;
-    eprintln!("shear-app: Reynolds number {re:.2e} → steady Stokes (inertia off)");
-    let bc = BoundaryConditions::couette_box(u0, [0.5 * BOX_UM[0], 0.0, 0.0]);
-    let t0 = Instant::now();
-    let opts = SolverOptions { kind: args.solver, ..Default::default() };
-    let mut flow = StokesFlow::new(mesh, bc, params, None, &opts).context("setting up the Stokes problem")?;
-    let setup = t0.elapsed().as_secs_f64();
-    let solver = if flow.linear_solver().is_direct() { "direct (LDLᵀ)" } else { "FGMRES + ILU(0)" };
-    eprintln!("shear-app: {} unknowns, {solver}, set up in {setup:.2} s", flow.disc.dofs.n_free);
-    let t1 = Instant::now();
-    let field = flow.solve(None).context("solving Stokes")?;
-    let solve = t1.elapsed().as_secs_f64();
-    let top = flow.disc.reaction_on(&field, "y+")?;
-    let bottom = flow.disc.reaction_on(&field, "y-")?;
-    let mu = couette_effective_viscosity(top[0], bottom[0], half_height, BOX_UM[0] * BOX_UM[2], u0);
-    let summary = Summary {
-        mu_eff_pa_s: mu,
-        mu_plasma_pa_s: args.viscosity,
-        mu_relative: mu / args.viscosity,
-        shear_rate_per_s: args.shear_rate,
-        wall_speed_um_per_s: u0,
-        wall_force_top_pn: top[0],
-        wall_force_bottom_pn: bottom[0],
-        box_um: BOX_UM,
-        mesh_nodes: n_nodes,
-        mesh_elements: n_elements,
-        unknowns: flow.disc.dofs.n_free,
-        solver: solver.into(),
-        cells: 0,
-        parameter_set: "paper printed values (plasma only, no cells)",
-        setup_seconds: setup,
-        solve_seconds: solve,
+    let scene = scene(&args)?;
+    let out = args.out.clone().unwrap_or_else(|| PathBuf::from(&scene.output.dir));
+    let log = |s: String| {
+        if !args.quiet {
+            eprintln!("shear-app: {s}");
+        }
     };
+    log(format!("scene: {}", if scene.title.is_empty() { "(untitled)" } else { &scene.title }));
+    let t0 = Instant::now();
+    let solver = SolverOptions { kind: args.solver, ..Default::default() };
+    let mut run = Run::new(scene, Some(out.clone()), &solver).context("setting up the run")?;
+    log(format!(
+        "box {:?} µm, {} fluid nodes, {} cells, shear rate {} 1/s, dt = {} s, end {} s; set up in {:.2} s",
+        run.scene.domain.size_um,
+        run.sim.flow.disc.mesh.n_nodes(),
+        run.sim.n_cells(),
+        run.scene.flow.shear_rate_per_s,
+        run.scene.time.dt_s,
+        run.scene.time.end_s,
+        t0.elapsed().as_secs_f64()
+    ));
+    for r in &run.effects.reasons {
+        log(r.clone());
+    }
+    if let Some(i) = &run.interaction {
+        log(format!("interaction: {i}"));
+    }
+    log(format!("parameter set: {}", run.parameter_set));
+    let total = run.total_steps();
+    let every = (total / 20).max(1);
+    while !run.finished() {
+        let next = run.sim.steps + 1;
+        let r = run.step().with_context(|| format!("step {next} (output kept in {})", out.display()))?;
+        let (time, mu, ead) = (r.time, r.mu_eff, r.adhesion_energy);
+        let drift = r.relative_volumes.iter().map(|v| (v - 1.0).abs()).fold(0.0, f64::max);
+        let k = run.sim.steps;
+        if k % every == 0 || k == total {
+            let per = run.elapsed() / k as f64;
+            log(format!(
+                "step {k}/{total}  t = {time:.4} s  µ_eff = {mu:.4e} Pa·s  E_ad = {ead:.3e} aJ  max |ΔV/V| = {drift:.1e}  {per:.2} s/step  ETA {:.0} s",
+                per * (total - k) as f64
+            ));
+        }
+    }
+    let summary = run.finish().context("writing the summary")?;
+    log(format!(
+        "µ_eff = {:.6e} Pa·s (µ_eff/µ = {:.4}, averaged over t ≥ {} s), adhesion energy {:.4e} aJ, max volume drift {:.2e}, {:.2} s/step; outputs in {}",
+        summary.mu_eff_pa_s,
+        summary.mu_relative,
+        run.scene.time.average_from_s,
+        summary.adhesion_energy_final,
+        summary.max_volume_drift,
+        summary.seconds_per_step,
+        out.display()
+    ));
     if args.json {
         println!("{}", serde_json::to_string(&summary)?);
-    } else {
-        println!("effective viscosity (eq. 20): {mu:.9e} Pa·s  ({:.9} × plasma)", summary.mu_relative);
-        println!("wall shear forces: top {:.6e} pN, bottom {:.6e} pN", top[0], bottom[0]);
-        println!("setup {setup:.2} s, solve {solve:.3} s");
     }
     Ok(())
 }

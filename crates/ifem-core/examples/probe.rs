@@ -35,6 +35,8 @@ fn main() {
     let shear = ShearBox {
         size: [32.0, 20.0, 10.0],
         elements: [ne[0], ne[1], ne[2]],
+        band_half_width: 3.0,
+        band_ratio: a.get(10).map_or(1.0, |s| s.parse().unwrap()),
         shear_rate: rate,
         viscosity: 1e-3,
     };
@@ -46,7 +48,13 @@ fn main() {
     let t1 = Instant::now();
     let mut sim = ShearSimulation::new(
         shear,
-        Some((model, MooneyRivlin::preset(Stiffness::Normal), pl)),
+        Some(ifem_core::coupling::CellSpec {
+            model,
+            material: MooneyRivlin::preset(Stiffness::Normal),
+            placements: pl,
+            elasticity: true,
+            buoyancy: 0.0,
+        }),
         agg,
         opts,
         &SolverOptions::default(),

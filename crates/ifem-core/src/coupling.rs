@@ -41,7 +41,7 @@ use serde::{Deserialize, Serialize};
 
 use ifem_aggregation::{Morse, Periodicity, Surface, SurfaceForceOptions, SurfaceInteraction};
 use ifem_fluid::observables::couette_effective_viscosity;
-use ifem_fluid::{BoundaryConditions, BoxMesh, FlowField, FluidParams, SolverOptions, StokesFlow};
+use ifem_fluid::{Axis, BoundaryConditions, BoxMesh, FlowField, FluidParams, SolverOptions, StokesFlow};
 use ifem_rkpm::material::MooneyRivlin;
 use ifem_rkpm::solid::Parallelism;
 
@@ -97,6 +97,11 @@ pub struct ShearBox {
     pub size: [f64; 3],
     /// Hex8 elements along x, y, z.
     pub elements: [usize; 3],
+    /// Half width (µm) of the band `|y| < band` around the shear plane refined along y
+    /// (the paper's Fig. 4a); 0 = uniform.
+    pub band_half_width: f64,
+    /// Element size ratio outside/inside the band (1 = uniform).
+    pub band_ratio: f64,
     /// Shear rate γ̇ (1/s).
     pub shear_rate: f64,
     /// Plasma viscosity μ (Pa·s).
@@ -104,10 +109,36 @@ pub struct ShearBox {
 }
 
 impl ShearBox {
+    /// The hex8 mesh: uniform in x and z, uniform or band-refined in y.
+    pub fn mesh(&self) -> Result<BoxMesh, CoreError> {
+        let [lx, ly, lz] = self.size;
+        let [nx, ny, nz] = self.elements;
+        let y = if self.band_ratio > 1.0 && self.band_half_width > 0.0 {
+            Axis::refined_band(-0.5 * ly, 0.5 * ly, ny, 0.0, self.band_half_width, self.band_ratio)?
+        } else {
+            Axis::uniform(-0.5 * ly, 0.5 * ly, ny)?
+        };
+        Ok(BoxMesh::new(Axis::uniform(0.0, lx, nx)?, y, Axis::uniform(-0.5 * lz, 0.5 * lz, nz)?))
+    }
+
     /// Wall speed U0 = γ̇ H / 2 (µm/s).
     pub fn wall_speed(&self) -> f64 {
         0.5 * self.shear_rate * self.size[1]
     }
+}
+
+/// Cells to put in the box.
+pub struct CellSpec {
+    /// Shared reference cell.
+    pub model: Arc<CellModel>,
+    /// Material of every cell.
+    pub material: MooneyRivlin,
+    /// Where the cells start.
+    pub placements: Vec<Placement>,
+    /// Elastic forces on (off: the cells are passive markers of the flow).
+    pub elasticity: bool,
+    /// Net buoyancy force per cell along −y (pN; 0 = neutrally buoyant).
+    pub buoyancy: f64,
 }
 
 /// Cells of a run and their physics.
@@ -118,6 +149,10 @@ pub struct CellSet {
     pub material: MooneyRivlin,
     /// Particle positions of each cell (µm, unwrapped).
     pub positions: Vec<Vec<Point3<f64>>>,
+    /// Elastic forces on.
+    pub elasticity: bool,
+    /// Net buoyancy force per cell along −y (pN).
+    pub buoyancy: f64,
 }
 
 /// How many times each kind of work was done (a switched-off effect stays at zero).
@@ -228,7 +263,7 @@ impl ShearSimulation {
     /// Sets up the box, the fluid operator, and the cells at `placements`.
     pub fn new(
         shear: ShearBox,
-        cells: Option<(Arc<CellModel>, MooneyRivlin, Vec<Placement>)>,
+        cells: Option<CellSpec>,
         aggregation: Option<(Morse, f64)>,
         options: StepOptions,
         solver: &SolverOptions,
@@ -244,7 +279,7 @@ impl ShearSimulation {
         }
         check_positive("numerics.stiffening", options.stiffening, "dimensionless")?;
         let [lx, ly, lz] = shear.size;
-        let mesh = BoxMesh::centered(shear.size, shear.elements)?.build();
+        let mesh = shear.mesh()?.build();
         let bc = BoundaryConditions::couette_box(shear.wall_speed(), [0.5 * lx, 0.0, 0.0]);
         let params = FluidParams { viscosity: shear.viscosity, ..Default::default() };
         let flow = StokesFlow::new(mesh, bc, params, None, solver)?;
@@ -267,7 +302,9 @@ impl ShearSimulation {
             last_lambda: None,
             plain_field: None,
         };
-        let Some((model, material, placements)) = cells.filter(|(_, _, p)| !p.is_empty()) else {
+        let Some(CellSpec { model, material, placements, elasticity, buoyancy }) =
+            cells.filter(|c| !c.placements.is_empty())
+        else {
             return Ok(sim);
         };
         crate::cells::check_placements(&model, &placements, 0.5 * ly, [lx, lz])?;
@@ -297,7 +334,7 @@ impl ShearSimulation {
         sim.elements_of = elements_of;
         let positions: Vec<_> = placements.iter().map(|p| model.place(p)).collect();
         sim.initial_volumes = positions.iter().map(|x| model.enclosed_volume(x)).collect();
-        sim.cells = Some(CellSet { model, material, positions });
+        sim.cells = Some(CellSet { model, material, positions, elasticity, buoyancy });
         if let Some((morse, cutoff)) = aggregation {
             let opts = SurfaceForceOptions {
                 cutoff,
@@ -325,19 +362,31 @@ impl ShearSimulation {
         let model = &cells.model;
         let n = model.n_nodes();
         let t0 = Instant::now();
-        let per_cell: Result<Vec<(Vec<Vector3<f64>>, f64)>, CoreError> = cells
-            .positions
-            .par_iter()
-            .map(|x| {
-                let f = model.solid.elastic_force(&cells.material, x, Parallelism::Serial)?;
-                let e = model.solid.energy(&cells.material, x, Parallelism::Serial)?;
-                Ok((f, e))
-            })
-            .collect();
-        let per_cell = per_cell?;
-        self.counters.solid_evaluations += 1;
-        let elastic_energy = per_cell.iter().map(|(_, e)| e).sum();
-        let mut f: Vec<Vector3<f64>> = per_cell.into_iter().flat_map(|(f, _)| f).collect();
+        let mut elastic_energy = 0.0;
+        let mut f: Vec<Vector3<f64>> = vec![Vector3::zeros(); n * cells.positions.len()];
+        if cells.elasticity {
+            let per_cell: Result<Vec<(Vec<Vector3<f64>>, f64)>, CoreError> = cells
+                .positions
+                .par_iter()
+                .map(|x| {
+                    let f = model.solid.elastic_force(&cells.material, x, Parallelism::Serial)?;
+                    let e = model.solid.energy(&cells.material, x, Parallelism::Serial)?;
+                    Ok((f, e))
+                })
+                .collect();
+            let per_cell = per_cell?;
+            self.counters.solid_evaluations += 1;
+            elastic_energy = per_cell.iter().map(|(_, e)| e).sum();
+            f = per_cell.into_iter().flat_map(|(f, _)| f).collect();
+        }
+        if cells.buoyancy != 0.0 {
+            // the net buoyancy of each cell, shared by particle volume
+            let vols = &model.membrane.volumes;
+            let total: f64 = vols.iter().sum();
+            for (i, fi) in f.iter_mut().enumerate() {
+                fi.y -= cells.buoyancy * vols[i % n] / total;
+            }
+        }
         self.breakdown.solid += t0.elapsed().as_secs_f64();
         let mut adhesion_energy = 0.0;
         if let Some(agg) = &self.aggregation {
@@ -433,11 +482,15 @@ impl ShearSimulation {
         let cells = self.cells.as_ref().expect("cells");
         let model = cells.model.clone();
         let n = model.n_nodes();
-        let tangents: Result<Vec<_>, CoreError> = cells
-            .positions
-            .par_iter()
-            .map(|x| Ok(model.solid.tangent(&cells.material, x, Parallelism::Serial)?))
-            .collect();
+        let tangents: Result<Vec<_>, CoreError> = if cells.elasticity {
+            cells
+                .positions
+                .par_iter()
+                .map(|x| Ok(model.solid.tangent(&cells.material, x, Parallelism::Serial)?))
+                .collect()
+        } else {
+            Ok(Vec::new())
+        };
         let tangents = tangents?;
         let jac = match &self.aggregation {
             Some(agg) => {
@@ -596,7 +649,8 @@ impl ShearSimulation {
         let t1 = Instant::now();
         let loads = self.pad(t.spread(&forces.particles)?);
         self.breakdown.transfer += t1.elapsed().as_secs_f64();
-        if self.options.integrator == Integrator::SemiImplicit {
+        let elastic = self.cells.as_ref().is_some_and(|c| c.elasticity);
+        if self.options.integrator == Integrator::SemiImplicit && elastic {
             let t2 = Instant::now();
             let kappa = self.stiffening(&t, h);
             self.flow.set_added_viscosity(&kappa)?;

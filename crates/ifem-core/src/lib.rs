@@ -23,6 +23,9 @@
 
 pub mod cells;
 pub mod coupling;
+pub mod effects;
+pub mod run;
+pub mod scene;
 pub mod transfer;
 
 use thiserror::Error;
@@ -61,6 +64,14 @@ pub enum CoreError {
         substeps: f64,
         /// Allowed sub-steps.
         max: usize,
+    },
+    /// A file could not be written or read.
+    #[error("{path}: {reason}")]
+    Io {
+        /// The file or directory.
+        path: String,
+        /// The system's reason.
+        reason: String,
     },
     /// NaN or divergence detected during a run.
     #[error("run diverged at step {step} (t = {time:.6e} s): {cause}")]

@@ -1,0 +1,181 @@
+//! Effects of a scene (DESIGN §6) and the dimensionless numbers that decide them (DESIGN §5).
+//!
+//! With radius a, shear rate γ̇, plasma viscosity μ and density ρ, shear modulus G = 2(C1 + C2):
+//!
+//! - Reynolds numbers `Re = ρ U0 H / μ` (box, U0 = γ̇H/2) and `Re_p = ρ γ̇ a² / μ` (particle);
+//! - capillary number `Ca = μ γ̇ / G` (viscous over elastic stress);
+//! - adhesion number `Ad = De / (μ γ̇ a)` (adhesion energy per area over viscous stress × a);
+//! - buoyancy number `Bu = |Δρ| g a / (μ γ̇)`;
+//! - stiffness number `St = Δt G / μ` (Δt over the elastic relaxation time μ/G): an explicit
+//!   coupling needs St ≲ 1 (DESIGN §5); at the paper's values St ≈ 5.7e5.
+
+use std::collections::HashSet;
+
+use serde::Serialize;
+
+use crate::CoreError;
+use crate::coupling::Integrator;
+use crate::scene::{EffectName, EffectsChoice, IntegratorChoice, Scene};
+
+/// Standard gravity (µm/s²).
+pub const GRAVITY_UM_S2: f64 = 9.81e6;
+
+/// The dimensionless numbers of a scene.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Numbers {
+    /// Box Reynolds number ρ U0 H / μ.
+    pub reynolds: f64,
+    /// Particle Reynolds number ρ γ̇ a² / μ.
+    pub particle_reynolds: f64,
+    /// Capillary number μ γ̇ / G.
+    pub capillary: f64,
+    /// Adhesion number De / (μ γ̇ a) (0 without aggregation).
+    pub adhesion: f64,
+    /// Buoyancy number |Δρ| g a / (μ γ̇).
+    pub buoyancy: f64,
+    /// Stiffness number Δt G / μ.
+    pub stiffness: f64,
+}
+
+/// The effects switched on, the integrator, and why.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Effects {
+    /// Cell elasticity (eq. 14).
+    pub elasticity: bool,
+    /// Cell–cell aggregation (eq. 15).
+    pub aggregation: bool,
+    /// Buoyancy.
+    pub gravity: bool,
+    /// Time integration of the coupling.
+    pub integrator: Integrator,
+    /// One line per decision, for the run log.
+    pub reasons: Vec<String>,
+}
+
+/// Thresholds of `auto`.
+const RE_LIMIT: f64 = 0.1;
+const SMALL: f64 = 1e-3;
+
+impl Numbers {
+    /// The numbers of `scene`.
+    pub fn of(scene: &Scene) -> Result<Self, CoreError> {
+        let rho = scene.flow.density_g_cm3 * 1e-9;
+        let mu = scene.flow.viscosity_pa_s;
+        let g_rate = scene.flow.shear_rate_per_s;
+        let h = scene.domain.size_um[1];
+        let a = scene.cells.radius_um;
+        let m = scene.material()?;
+        let shear_modulus = 2.0 * (m.c1 + m.c2);
+        let de = scene.aggregation.as_ref().map_or(0.0, |a| a.de_uj_per_m2);
+        let drho = (scene.cells.density_g_cm3 - scene.flow.density_g_cm3).abs() * 1e-9;
+        Ok(Self {
+            reynolds: rho * 0.5 * g_rate * h * h / mu,
+            particle_reynolds: rho * g_rate * a * a / mu,
+            capillary: mu * g_rate / shear_modulus,
+            adhesion: de / (mu * g_rate * a),
+            buoyancy: drho * GRAVITY_UM_S2 * a / (mu * g_rate),
+            stiffness: scene.time.dt_s * shear_modulus / mu,
+        })
+    }
+}
+
+impl Effects {
+    /// Resolves the effects of `scene` (with `n_cells` cells) from its list or `auto`.
+    pub fn resolve(scene: &Scene, n_cells: usize) -> Result<(Self, Numbers), CoreError> {
+        let n = Numbers::of(scene)?;
+        let mut reasons = vec![format!(
+            "Re = {:.2e}, Re_p = {:.2e}, Ca = {:.2e}, Ad = {:.2e}, Bu = {:.2e}, St = Δt·G/μ = {:.2e}",
+            n.reynolds, n.particle_reynolds, n.capillary, n.adhesion, n.buoyancy, n.stiffness
+        )];
+        let cells = n_cells > 0;
+        let (elasticity, aggregation, gravity) = match &scene.effects {
+            EffectsChoice::Auto(_) => {
+                if n.reynolds.max(n.particle_reynolds) > RE_LIMIT {
+                    return Err(CoreError::invalid(
+                        "effects",
+                        format!(
+                            "Re = {:.3} > {RE_LIMIT}: inertia matters, but the coupled solver is Stokes only",
+                            n.reynolds.max(n.particle_reynolds)
+                        ),
+                    ));
+                }
+                reasons.push(format!("inertia off: Re ≤ {RE_LIMIT} (Stokes flow)"));
+                reasons.push(if cells {
+                    format!("elasticity on: {n_cells} cells")
+                } else {
+                    "elasticity off: no cells (no solid work)".into()
+                });
+                let agg = cells && n_cells > 1 && scene.aggregation.is_some() && n.adhesion > SMALL;
+                reasons.push(match (&scene.aggregation, agg) {
+                    (None, _) => {
+                        "aggregation off: no [aggregation] in the scene (no neighbour search)".into()
+                    }
+                    (Some(_), true) => format!("aggregation on: Ad = {:.2e} > {SMALL}", n.adhesion),
+                    (Some(_), false) if n_cells < 2 => "aggregation off: fewer than two cells".into(),
+                    (Some(_), false) => format!("aggregation off: Ad = {:.2e} ≤ {SMALL}", n.adhesion),
+                });
+                let grav = cells && n.buoyancy > SMALL;
+                reasons.push(if grav {
+                    format!("gravity on: Bu = {:.2e} > {SMALL}", n.buoyancy)
+                } else {
+                    "gravity off: cells neutrally buoyant (paper Table 1: ρs = ρf) or Bu small".into()
+                });
+                (cells, agg, grav)
+            }
+            EffectsChoice::List(list) => {
+                let set: HashSet<EffectName> = list.iter().copied().collect();
+                if set.contains(&EffectName::Inertia) {
+                    return Err(CoreError::invalid(
+                        "effects",
+                        format!(
+                            "\"inertia\" is not supported by the coupled solver (Stokes only); Re = {:.2e} here",
+                            n.reynolds
+                        ),
+                    ));
+                }
+                for needed in [EffectName::Walls, EffectName::Periodicity] {
+                    if !set.contains(&needed) {
+                        return Err(CoreError::invalid(
+                            "effects",
+                            format!(
+                                "the shear box needs {needed:?} (moving walls, periodic x and z); add it to the list"
+                            ),
+                        ));
+                    }
+                }
+                let agg = set.contains(&EffectName::Aggregation);
+                if agg && scene.aggregation.is_none() {
+                    return Err(CoreError::invalid(
+                        "effects",
+                        "\"aggregation\" is listed but the scene has no [aggregation] table",
+                    ));
+                }
+                reasons.push(format!("effects listed in the scene: {list:?}"));
+                (
+                    set.contains(&EffectName::Elasticity) && cells,
+                    agg && cells,
+                    set.contains(&EffectName::Gravity) && cells,
+                )
+            }
+        };
+        let integrator = match scene.time.integrator {
+            IntegratorChoice::SemiImplicit => Integrator::SemiImplicit,
+            IntegratorChoice::Explicit => Integrator::Explicit,
+            IntegratorChoice::Auto if n.stiffness > 1.0 => Integrator::SemiImplicit,
+            IntegratorChoice::Auto => Integrator::Explicit,
+        };
+        reasons.push(match (scene.time.integrator, integrator) {
+            (IntegratorChoice::Auto, Integrator::SemiImplicit) => {
+                format!(
+                    "integrator semi-implicit: St = {:.2e} > 1, an explicit step would be unstable",
+                    n.stiffness
+                )
+            }
+            (IntegratorChoice::Auto, Integrator::Explicit) => {
+                format!("integrator explicit: St = {:.2e} ≤ 1", n.stiffness)
+            }
+            (_, i) => format!("integrator {i:?} (set in the scene)"),
+        });
+        Ok((Self { elasticity, aggregation, gravity, integrator, reasons }, n))
+    }
+}
