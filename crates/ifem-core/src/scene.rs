@@ -415,7 +415,25 @@ impl Scene {
         if self.output.dir.trim().is_empty() {
             return Err(CoreError::invalid("output.dir", "must not be empty"));
         }
-        self.placements()?;
+        let [lx, ly, lz] = self.domain.size_um;
+        for (i, p) in self.placements()?.iter().enumerate() {
+            let c = p.center;
+            if !(c.x >= 0.0 && c.x < lx && c.y.abs() < 0.5 * ly && c.z >= -0.5 * lz && c.z < 0.5 * lz) {
+                return Err(CoreError::invalid(
+                    &format!("cells[{i}]"),
+                    format!(
+                        "centre ({:.3}, {:.3}, {:.3}) µm lies outside the box [0, {lx}) × (−{}, {}) × [−{}, {}) µm",
+                        c.x,
+                        c.y,
+                        c.z,
+                        0.5 * ly,
+                        0.5 * ly,
+                        0.5 * lz,
+                        0.5 * lz
+                    ),
+                ));
+            }
+        }
         Ok(())
     }
 

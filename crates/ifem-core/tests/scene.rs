@@ -1,0 +1,141 @@
+//! Scene parsing and validation: defaults are the paper's, unknown keys and bad values are named,
+//! cells that overlap each other or a wall, or lie outside the box, are refused before a run.
+
+use ifem_core::CoreError;
+use ifem_core::cells::{CellModel, check_placements};
+use ifem_core::effects::Effects;
+use ifem_core::scene::Scene;
+
+fn err(text: &str) -> String {
+    match Scene::from_toml(text) {
+        Err(e) => e.to_string(),
+        Ok(_) => panic!("scene should be rejected:\n{text}"),
+    }
+}
+
+#[test]
+fn defaults_are_the_papers() {
+    let s = Scene::from_toml("").unwrap();
+    assert_eq!(s.domain.size_um, [32.0, 20.0, 10.0]);
+    assert_eq!(s.flow.viscosity_pa_s, 1e-3);
+    assert_eq!(s.time.dt_s, 1e-3);
+    assert_eq!(s.cells.nodes, 1743);
+    assert_eq!(s.cells.radius_um, 5.0);
+    let m = s.material().unwrap();
+    assert_eq!((m.c1, m.c2), (2.57e5, 2.57e4));
+    assert!(s.placements().unwrap().is_empty());
+}
+
+#[test]
+fn units_convert_once_at_the_boundary() {
+    let s = Scene::from_toml("[aggregation]\nde_uj_per_m2 = 4.1\nbeta_per_nm = 0.39\nr0_nm = 13.0").unwrap();
+    let (m, cutoff, _) = s.morse().unwrap().unwrap();
+    assert!((m.de - 4.1).abs() < 1e-12, "µJ/m² = pN/µm");
+    assert!((m.beta - 390.0).abs() < 1e-9, "1/nm → 1/µm");
+    assert!((m.r0 - 0.013).abs() < 1e-12, "nm → µm");
+    assert_eq!(cutoff, 0.5);
+}
+
+#[test]
+fn unknown_keys_and_malformed_toml_are_named() {
+    let e = err("[flow]\nshear_rate = 1.0");
+    assert!(e.contains("shear_rate") && e.contains("unknown field"), "{e}");
+    let e = err("[cells]\n[[cells.rouleau]]\ncount = 2\nspacing = 4.0");
+    assert!(e.contains("spacing"), "{e}");
+    let e = err("[time\ndt_s = 1");
+    assert!(e.contains("scene"), "{e}");
+    let e = err("[flow]\nshear_rate_per_s = \"fast\"");
+    assert!(e.contains("shear_rate_per_s") || e.contains("invalid type"), "{e}");
+}
+
+#[test]
+fn bad_values_name_the_field() {
+    for (text, field) in [
+        ("[flow]\nviscosity_pa_s = 0.0", "flow.viscosity_pa_s"),
+        ("[flow]\nshear_rate_per_s = -1.0", "flow.shear_rate_per_s"),
+        ("[time]\ndt_s = 0.0", "time.dt_s"),
+        ("[time]\ndt_s = 1.0\nend_s = 0.5", "time.dt_s"),
+        ("[domain]\nsize_um = [32.0, 0.0, 10.0]", "domain.size_um[1]"),
+        ("[domain]\nelements = [4, 0, 4]", "domain.elements[1]"),
+        ("[cells]\nthickness_um = -0.1", "cells.thickness_um"),
+        ("[[cells.rouleau]]\ncount = 0", "cells.rouleau[0].count"),
+        ("[aggregation]\ncutoff_um = 8.0", "aggregation.cutoff_um"),
+        ("[[cells.place]]\ncenter_um = [40.0, 0.0, 0.0]", "cells[0]"),
+        ("[[cells.place]]\ncenter_um = [16.0, 12.0, 0.0]", "cells[0]"),
+        ("[output]\nevery = 0", "output.every"),
+    ] {
+        let e = err(text);
+        assert!(e.contains(field), "{text}: {e}");
+    }
+}
+
+#[test]
+fn overlapping_cells_and_walls_are_refused() {
+    let model =
+        CellModel::new(ifem_rkpm::cell::MembraneParams { target_nodes: 300, ..Default::default() }).unwrap();
+    let place = |text: &str| Scene::from_toml(text).unwrap().placements().unwrap();
+    // paper spacing: fine
+    let ok = place("[[cells.rouleau]]\ncount = 5\nspacing_um = 3.96");
+    check_placements(&model, &ok, 10.0, [32.0, 10.0]).unwrap();
+    // spacing below the rim thickness (3.29 µm): the rims overlap
+    let e = check_placements(
+        &model,
+        &place("[[cells.rouleau]]\ncount = 2\nspacing_um = 3.0"),
+        10.0,
+        [32.0, 10.0],
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("overlap"), "{e}");
+    // six cells at 3.96 µm do not fit between walls 20 µm apart
+    let e = check_placements(
+        &model,
+        &place("[[cells.rouleau]]\ncount = 6\nspacing_um = 3.96"),
+        10.0,
+        [32.0, 10.0],
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("wall"), "{e}");
+    // a cell overlapping the periodic image of another
+    let e = check_placements(
+        &model,
+        &place("[[cells.place]]\ncenter_um = [0.5, 0.0, 0.0]\naxis = [1.0, 0.0, 0.0]\n[[cells.place]]\ncenter_um = [31.5, 0.0, 0.0]\naxis = [1.0, 0.0, 0.0]"),
+        10.0,
+        [32.0, 10.0],
+    )
+    .unwrap_err();
+    assert!(matches!(e, CoreError::Invalid { .. }) && e.to_string().contains("periodic image"), "{e}");
+}
+
+#[test]
+fn effects_auto_and_lists() {
+    let s = Scene::from_toml("[[cells.rouleau]]\ncount = 2\n[aggregation]\n").unwrap();
+    let (e, n) = Effects::resolve(&s, 2).unwrap();
+    assert!(e.elasticity && e.aggregation && !e.gravity);
+    assert!(n.stiffness > 1e5, "St = {}", n.stiffness);
+    assert!(n.reynolds < 1e-3 && n.capillary < 1e-6);
+    assert!(e.reasons.iter().any(|r| r.contains("semi-implicit")), "{:?}", e.reasons);
+    // aggregation off without the table
+    let s = Scene::from_toml("[[cells.rouleau]]\ncount = 2").unwrap();
+    assert!(!Effects::resolve(&s, 2).unwrap().0.aggregation);
+    // denser cells switch gravity on
+    let s = Scene::from_toml("[cells]\ndensity_g_cm3 = 1.1\n[[cells.rouleau]]\ncount = 1").unwrap();
+    assert!(Effects::resolve(&s, 1).unwrap().0.gravity);
+    // explicit lists: inertia is refused, walls are required, aggregation needs its table
+    for (list, needle) in [
+        ("[\"inertia\", \"walls\", \"periodicity\"]", "inertia"),
+        ("[\"elasticity\"]", "Walls"),
+        ("[\"aggregation\", \"walls\", \"periodicity\"]", "[aggregation]"),
+    ] {
+        let s = Scene::from_toml(&format!("effects = {list}\n[[cells.rouleau]]\ncount = 2")).unwrap();
+        let e = Effects::resolve(&s, 2).unwrap_err().to_string();
+        assert!(e.contains(needle), "{list}: {e}");
+    }
+    let s = Scene::from_toml(
+        "effects = [\"walls\", \"periodicity\"]\n[[cells.rouleau]]\ncount = 2\n[aggregation]",
+    )
+    .unwrap();
+    let (e, _) = Effects::resolve(&s, 2).unwrap();
+    assert!(!e.elasticity && !e.aggregation);
+}
