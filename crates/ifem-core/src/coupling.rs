@@ -74,6 +74,8 @@ pub struct StepOptions {
     pub power_iterations: usize,
     /// Largest number of explicit sub-steps per step before the run is refused.
     pub max_substeps: usize,
+    /// Raise α when the measured stability number exceeds 1 (off: α stays as given, for tests).
+    pub adapt_stiffening: bool,
 }
 
 impl Default for StepOptions {
@@ -85,6 +87,7 @@ impl Default for StepOptions {
             stability_check_every: 50,
             power_iterations: 12,
             max_substeps: 1000,
+            adapt_stiffening: true,
         }
     }
 }
@@ -660,7 +663,7 @@ impl ShearSimulation {
                 for _ in 0..6 {
                     let lambda = self.stiff_spectral_radius(&t, h)?;
                     self.last_lambda = Some(lambda);
-                    if lambda <= 1.0 {
+                    if lambda <= 1.0 || !self.options.adapt_stiffening {
                         break;
                     }
                     self.alpha *= 1.5 * lambda;

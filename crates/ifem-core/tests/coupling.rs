@@ -256,3 +256,35 @@ fn explicit_mode_refuses_the_paper_stiffness_and_substeps_a_soft_one() {
     let rep = s.step().unwrap();
     assert!(rep.substeps >= 1 && rep.stability_number.unwrap() < 2.0, "{rep:?} {r}");
 }
+
+#[test]
+fn the_stability_number_predicts_instability() {
+    // fixed α: the measured λ_max(Δt B⁻¹ K_f) scales as 1/α for the stiff modes; above 2 the
+    // elastic energy must blow up, below 2 it must stay at deformation level
+    let model = small_cell(EvansFung::paper());
+    let pl = vec![Placement::new([12.0, 1.0, 0.0], [0.0, 1.0, 0.0]).unwrap()];
+    let run = |alpha: f64| {
+        let opts = StepOptions { dt: 1e-3, stiffening: alpha, adapt_stiffening: false, ..Default::default() };
+        let mut s =
+            sim(0.5, Some(spec(&model, MooneyRivlin::preset(Stiffness::Normal), pl.clone())), None, opts)
+                .unwrap();
+        let lambda = s.stability_number().unwrap();
+        let mut energy = 0.0;
+        for _ in 0..25 {
+            match s.step() {
+                Ok(r) => energy = r.elastic_energy,
+                Err(_) => return (lambda, f64::INFINITY),
+            }
+        }
+        (lambda, energy)
+    };
+    let (l_stable, e_stable) = run(2.0);
+    let (l_unstable, e_unstable) = run(0.1);
+    eprintln!(
+        "α = 2: λ = {l_stable:.3}, E_el = {e_stable:.3e} aJ; α = 0.1: λ = {l_unstable:.3}, E_el = {e_unstable:.3e} aJ"
+    );
+    assert!(l_stable < 2.0 && l_unstable > 2.0, "λ = {l_stable} at α = 2, {l_unstable} at α = 0.1");
+    assert!((l_unstable / l_stable / 20.0 - 1.0).abs() < 0.2, "λ ∝ 1/α: {l_unstable} / {l_stable}");
+    assert!(e_stable < 1e-3, "stable run: elastic energy {e_stable} aJ");
+    assert!(e_unstable > 1e3 * e_stable.max(1e-9), "unstable run: elastic energy {e_unstable} aJ");
+}
