@@ -1,6 +1,22 @@
-//! The immersed finite element coupling of ifem-blood (paper §2.3): today the delta-function
-//! transfer between cell particles and plasma nodes ([`transfer`], eqs. 18–19); the coupled
-//! step, scenes and effects follow (issue [coupling]).
+//! The immersed finite element coupling of ifem-blood (paper §2.3): the delta-function transfer
+//! between cell particles and plasma nodes ([`transfer`], eqs. 18–19), the cells of a run
+//! ([`cells`]), the coupled step with its semi-implicit treatment of the stiff elastic forces
+//! ([`coupling`], eqs. 12–17), scene files ([`scene`]), effects and dimensionless numbers
+//! ([`effects`]) and runs with their observables ([`run`]).
+//!
+//! A scene in a few lines (plasma only here, so µ_eff is the plasma viscosity):
+//!
+//! ```
+//! use ifem_core::{run::Run, scene::Scene};
+//! let scene = Scene::from_toml("[domain]\nelements = [8, 6, 3]\n[time]\ndt_s = 0.01\nend_s = 0.02").unwrap();
+//! let mut run = Run::new(scene, None, &Default::default()).unwrap();
+//! while !run.finished() {
+//!     run.step().unwrap();
+//! }
+//! assert!((run.summary().mu_eff_pa_s / 1e-3 - 1.0).abs() < 1e-9);
+//! ```
+//!
+//! The transfer on its own:
 //!
 //! ```
 //! use ifem_core::transfer::{FluidCloud, PeriodicAxis};
