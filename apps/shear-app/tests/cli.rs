@@ -96,7 +96,7 @@ fn shipped_scenes_parse_and_place_their_cells() {
         assert!(effects.elasticity);
         n += 1;
     }
-    assert_eq!(n, 8, "default, §3.1 rouleau, 6 cells × 3 rates, 10 cells × 3 rates");
+    assert_eq!(n, 9, "default, §3.1 adhered cell and rouleau, 6 cells × 3 rates, 10 cells × 3 rates");
 }
 
 #[test]

@@ -142,6 +142,21 @@ pub struct CellSpec {
     pub elasticity: bool,
     /// Net buoyancy force per cell along −y (pN; 0 = neutrally buoyant).
     pub buoyancy: f64,
+    /// Per placement (or empty: none): tether the particles within this depth (µm) of the cell's
+    /// lowest point (−y) to where they start — the paper's §3.1 cell "adhered to a flat
+    /// surface", rotation prohibited.
+    pub anchors: Vec<Option<f64>>,
+}
+
+/// A particle tethered to a fixed point by a linear spring.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tether {
+    /// Global particle index (cell × particles per cell + local).
+    pub particle: usize,
+    /// Anchor point (µm).
+    pub anchor: Point3<f64>,
+    /// Spring stiffness (pN/µm): G V^{1/3}, the stiffness of the particle's own material cube.
+    pub stiffness: f64,
 }
 
 /// Cells of a run and their physics.
@@ -156,6 +171,8 @@ pub struct CellSet {
     pub elasticity: bool,
     /// Net buoyancy force per cell along −y (pN).
     pub buoyancy: f64,
+    /// Tethered particles.
+    pub tethers: Vec<Tether>,
 }
 
 /// How many times each kind of work was done (a switched-off effect stays at zero).
@@ -305,7 +322,7 @@ impl ShearSimulation {
             last_lambda: None,
             plain_field: None,
         };
-        let Some(CellSpec { model, material, placements, elasticity, buoyancy }) =
+        let Some(CellSpec { model, material, placements, elasticity, buoyancy, anchors }) =
             cells.filter(|c| !c.placements.is_empty())
         else {
             return Ok(sim);
@@ -337,7 +354,26 @@ impl ShearSimulation {
         sim.elements_of = elements_of;
         let positions: Vec<_> = placements.iter().map(|p| model.place(p)).collect();
         sim.initial_volumes = positions.iter().map(|x| model.enclosed_volume(x)).collect();
-        sim.cells = Some(CellSet { model, material, positions, elasticity, buoyancy });
+        let g = 2.0 * (material.c1 + material.c2);
+        let n = model.n_nodes();
+        let mut tethers = Vec::new();
+        for (c, x) in positions.iter().enumerate() {
+            let Some(depth) = anchors.get(c).copied().flatten() else { continue };
+            if !(depth > 0.0 && depth.is_finite()) {
+                return Err(CoreError::invalid(
+                    &format!("cells.place[{c}].anchor_depth_um"),
+                    format!("must be positive and finite (µm), got {depth}"),
+                ));
+            }
+            let low = x.iter().map(|p| p.y).fold(f64::INFINITY, f64::min);
+            for (i, p) in x.iter().enumerate() {
+                if p.y < low + depth {
+                    let k = g * model.membrane.volumes[i].cbrt();
+                    tethers.push(Tether { particle: c * n + i, anchor: *p, stiffness: k });
+                }
+            }
+        }
+        sim.cells = Some(CellSet { model, material, positions, elasticity, buoyancy, tethers });
         if let Some((morse, cutoff)) = aggregation {
             let opts = SurfaceForceOptions {
                 cutoff,
@@ -389,6 +425,12 @@ impl ShearSimulation {
             for (i, fi) in f.iter_mut().enumerate() {
                 fi.y -= cells.buoyancy * vols[i % n] / total;
             }
+        }
+        for t in &cells.tethers {
+            let (c, i) = (t.particle / n, t.particle % n);
+            let d = cells.positions[c][i] - t.anchor;
+            f[t.particle] -= d * t.stiffness;
+            elastic_energy += 0.5 * t.stiffness * d.norm_squared();
         }
         self.breakdown.solid += t0.elapsed().as_secs_f64();
         let mut adhesion_energy = 0.0;
@@ -443,6 +485,9 @@ impl ShearSimulation {
     /// The implicit stiffness κ_e = α Δt G ψ_e (Pa·s) on the elements the particles talk to.
     fn stiffening(&self, t: &Transfer, dt: f64) -> Vec<(usize, f64)> {
         let cells = self.cells.as_ref().expect("cells");
+        if !cells.elasticity {
+            return Vec::new();
+        }
         let g = 2.0 * (cells.material.c1 + cells.material.c2);
         let vols = &cells.model.membrane.volumes;
         let n = vols.len();
@@ -467,6 +512,30 @@ impl ShearSimulation {
             .filter(|(_, k)| **k > 0.0)
             .map(|(e, k)| (e, k / self.element_volume[e]))
             .collect()
+    }
+
+    /// The implicit drag of the tethers, `β_J = α h Σ_I k_I S_I |w_IJ|` (S_I = Σ_J |w_IJ|), which
+    /// bounds the tethers' stiffness seen by the fluid, `h Wᵀ k W ≤ diag β` (Cauchy–Schwarz).
+    fn tether_drag(&self, t: &Transfer, h: f64) -> Vec<(usize, f64)> {
+        let cells = self.cells.as_ref().expect("cells");
+        let mut beta = std::collections::BTreeMap::new();
+        for tether in &cells.tethers {
+            let row = t.w.outer_view(tether.particle).expect("row");
+            let s: f64 = row.iter().map(|(_, w)| w.abs()).sum();
+            for (j, &w) in row.iter() {
+                *beta.entry(j).or_insert(0.0) += self.alpha * h * tether.stiffness * s * w.abs();
+            }
+        }
+        beta.into_iter().collect()
+    }
+
+    /// Sets the implicit terms of a step of length `h` at transfer `t`.
+    fn set_implicit_terms(&mut self, t: &Transfer, h: f64) -> Result<(), CoreError> {
+        let kappa = self.stiffening(t, h);
+        let drag = self.tether_drag(t, h);
+        self.flow.set_added_terms(&kappa, &drag)?;
+        self.counters.factorizations += 1;
+        Ok(())
     }
 
     /// Fluid velocity of a solve, on the masters.
@@ -530,6 +599,11 @@ impl ShearSimulation {
                     k[c * n + i] = [kv.x, kv.y, kv.z];
                 }
             }
+            for tether in &cells.tethers {
+                for d in 0..3 {
+                    k[tether.particle][d] += tether.stiffness * s[tether.particle][d];
+                }
+            }
             if let Some(jac) = &jac {
                 // −Sᵀ J S s
                 let ss: Vec<[f64; 3]> = cells
@@ -582,9 +656,7 @@ impl ShearSimulation {
         let x = self.all_positions();
         let t = self.cloud.as_ref().expect("cells").transfer(&x)?;
         if self.options.integrator == Integrator::SemiImplicit {
-            let kappa = self.stiffening(&t, self.options.dt);
-            self.flow.set_added_viscosity(&kappa)?;
-            self.counters.factorizations += 1;
+            self.set_implicit_terms(&t, self.options.dt)?;
         }
         self.stiff_spectral_radius(&t, self.options.dt)
     }
@@ -652,12 +724,10 @@ impl ShearSimulation {
         let t1 = Instant::now();
         let loads = self.pad(t.spread(&forces.particles)?);
         self.breakdown.transfer += t1.elapsed().as_secs_f64();
-        let elastic = self.cells.as_ref().is_some_and(|c| c.elasticity);
-        if self.options.integrator == Integrator::SemiImplicit && elastic {
+        let stiff = self.cells.as_ref().is_some_and(|c| c.elasticity || !c.tethers.is_empty());
+        if self.options.integrator == Integrator::SemiImplicit && stiff {
             let t2 = Instant::now();
-            let kappa = self.stiffening(&t, h);
-            self.flow.set_added_viscosity(&kappa)?;
-            self.counters.factorizations += 1;
+            self.set_implicit_terms(&t, h)?;
             self.breakdown.fluid += t2.elapsed().as_secs_f64();
             if check_due {
                 for _ in 0..6 {
@@ -668,9 +738,7 @@ impl ShearSimulation {
                     }
                     self.alpha *= 1.5 * lambda;
                     let t3 = Instant::now();
-                    let kappa = self.stiffening(&t, h);
-                    self.flow.set_added_viscosity(&kappa)?;
-                    self.counters.factorizations += 1;
+                    self.set_implicit_terms(&t, h)?;
                     self.breakdown.fluid += t3.elapsed().as_secs_f64();
                 }
             }

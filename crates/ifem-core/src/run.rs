@@ -127,6 +127,7 @@ impl Run {
                 placements,
                 elasticity: effects.elasticity,
                 buoyancy,
+                anchors: scene.anchors(),
             })
         };
         let aggregation = if effects.aggregation { morse.map(|(m, cutoff, _)| (m, cutoff)) } else { None };

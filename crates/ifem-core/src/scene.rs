@@ -138,6 +138,10 @@ pub struct PlacedCell {
     /// Disc axis (symmetry axis of the biconcave shape). Default y (disc in the shear plane).
     #[serde(default = "axis_y")]
     pub axis: [f64; 3],
+    /// Tether the particles within this depth (µm) of the cell's lowest point (−y) to where they
+    /// start: the paper's §3.1 cell "adhered to a flat surface, rotation prohibited". Default: free.
+    #[serde(default)]
+    pub anchor_depth_um: Option<f64>,
 }
 
 fn axis_y() -> [f64; 3] {
@@ -473,6 +477,9 @@ impl Scene {
     pub fn placements(&self) -> Result<Vec<Placement>, CoreError> {
         let mut out = Vec::new();
         for (i, c) in self.cells.place.iter().enumerate() {
+            if let Some(d) = c.anchor_depth_um {
+                positive(&format!("cells.place[{i}].anchor_depth_um"), d, "µm")?;
+            }
             out.push(
                 Placement::new(c.center_um, c.axis)
                     .map_err(|e| CoreError::invalid(&format!("cells.place[{i}]"), e.to_string()))?,
@@ -494,6 +501,13 @@ impl Scene {
             }
         }
         Ok(out)
+    }
+
+    /// Anchor depth of every placement, in the order of [`Self::placements`].
+    pub fn anchors(&self) -> Vec<Option<f64>> {
+        let placed = self.cells.place.iter().map(|c| c.anchor_depth_um);
+        let rouleaux = self.cells.rouleau.iter().flat_map(|r| std::iter::repeat_n(None, r.count));
+        placed.chain(rouleaux).collect()
     }
 
     /// The Morse potential in use and its cutoff, if aggregation is configured.

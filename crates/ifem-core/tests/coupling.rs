@@ -27,7 +27,14 @@ fn small_cell(shape: EvansFung) -> Arc<CellModel> {
 }
 
 fn spec(model: &Arc<CellModel>, material: MooneyRivlin, placements: Vec<Placement>) -> CellSpec {
-    CellSpec { model: model.clone(), material, placements, elasticity: true, buoyancy: 0.0 }
+    CellSpec {
+        model: model.clone(),
+        material,
+        placements,
+        elasticity: true,
+        buoyancy: 0.0,
+        anchors: Vec::new(),
+    }
 }
 
 fn sim(
@@ -287,4 +294,41 @@ fn the_stability_number_predicts_instability() {
     assert!((l_unstable / l_stable / 20.0 - 1.0).abs() < 0.2, "λ ∝ 1/α: {l_unstable} / {l_stable}");
     assert!(e_stable < 1e-3, "stable run: elastic energy {e_stable} aJ");
     assert!(e_unstable > 1e3 * e_stable.max(1e-9), "unstable run: elastic energy {e_unstable} aJ");
+}
+
+#[test]
+fn an_anchored_cell_does_not_rotate() {
+    // paper §3.1, Fig. 2: the bottom of the cell held in place (tethered particles), shear 3 1/s
+    let model = small_cell(EvansFung::paper());
+    let pl = vec![Placement::new([12.0, 0.0, 0.0], [0.0, 1.0, 0.0]).unwrap()];
+    let run = |anchored: bool| {
+        let cells = CellSpec {
+            anchors: vec![anchored.then_some(0.4)],
+            ..spec(&model, MooneyRivlin::preset(Stiffness::Soft), pl.clone())
+        };
+        let mut s = sim(3.0, Some(cells), None, StepOptions { dt: 0.01, ..Default::default() }).unwrap();
+        let n_tethers = s.cells.as_ref().unwrap().tethers.len();
+        let mut last = None;
+        for _ in 0..10 {
+            last = Some(s.step().unwrap());
+        }
+        (last.unwrap(), n_tethers)
+    };
+    let (free, none) = run(false);
+    let (held, tethers) = run(true);
+    assert_eq!(none, 0);
+    assert!(tethers > 10, "{tethers} tethered particles");
+    assert!(
+        free.spins[0][2] < -0.2,
+        "a free cell (disc in the flow plane, the slow phase of its Jeffery orbit) spins with the flow: {}",
+        free.spins[0][2]
+    );
+    assert!(held.spins[0][2].abs() < 0.05 * free.spins[0][2].abs(), "held: spin {}", held.spins[0][2]);
+    // the free disc has turned with the flow; the held one keeps its axis (the tethers carry the
+    // shear torque: at G = 1.1e5 Pa its deformation is ~1e-8, far below what a test can see)
+    let tilt = |r: &ifem_core::coupling::StepReport| r.axes[0][1].abs().min(1.0).acos();
+    assert!(tilt(&free) > 0.01, "free tilt {}", tilt(&free));
+    assert!(tilt(&held) < 0.05 * tilt(&free), "held tilt {} vs free {}", tilt(&held), tilt(&free));
+    assert!(held.elastic_energy.is_finite() && (held.relative_volumes[0] - 1.0).abs() < 5e-3);
+    assert!(held.stability_number.unwrap() < 2.0);
 }

@@ -402,6 +402,33 @@ pub fn add_symmetric_viscosity(
     }
 }
 
+/// Adds a lumped drag `β_J u_J` (β in pN·s/µm, per master node `J`, all three velocity
+/// components) to matrices and residual assembled at zero free unknowns: a Brinkman-like pull
+/// toward rest. In `ifem-core` it carries, implicitly, the stiffness of cells tethered in place.
+pub fn add_nodal_drag(
+    dofs: &DofMap,
+    drag: &[(usize, f64)],
+    matrices: &mut Matrices,
+    residual: &mut Residual,
+) {
+    let add = |m: &mut CsMat<f64>, row: usize, col: usize, v: f64| {
+        let (start, end) = (m.indptr().raw_storage()[row], m.indptr().raw_storage()[row + 1]);
+        let pos = m.indices()[start..end].binary_search(&col).expect("diagonal in the pattern");
+        m.data_mut()[start + pos] += v;
+    };
+    for &(j, beta) in drag {
+        for c in 0..3 {
+            match dofs.dof(j, c) {
+                Dof::Free(r) => add(&mut matrices.k_ff, r, r, beta),
+                Dof::Fixed(r) => {
+                    add(&mut matrices.k_x, r, NDOF * j + c, beta);
+                    residual.r_fixed[r] += beta * dofs.fixed_values[r];
+                }
+            }
+        }
+    }
+}
+
 /// Volume of one element (µm³) by its quadrature rule.
 pub fn element_volume(kind: crate::element::ElementKind, x: &[[f64; 3]]) -> f64 {
     kind.quadrature().iter().map(|&(xi, w)| crate::element::physical_point(kind, x, xi, w).dv).sum()

@@ -192,6 +192,26 @@ impl StokesFlow {
     /// ([`crate::assembly::add_symmetric_viscosity`]) and refreshes the solver (refactor on the
     /// same pattern). An empty list restores the plain operator. Solves after this call use it.
     pub fn set_added_viscosity(&mut self, kappa: &[(usize, f64)]) -> Result<(), FluidError> {
+        self.set_added_terms(kappa, &[])
+    }
+
+    /// [`Self::set_added_viscosity`] plus a lumped nodal drag `β_J` (pN·s/µm, per master node;
+    /// [`crate::assembly::add_nodal_drag`]).
+    pub fn set_added_terms(
+        &mut self,
+        kappa: &[(usize, f64)],
+        drag: &[(usize, f64)],
+    ) -> Result<(), FluidError> {
+        let n_nodes = self.disc.mesh.n_nodes();
+        if let Some(&(j, b)) = drag
+            .iter()
+            .find(|(j, b)| *j >= n_nodes || self.disc.dofs.master[*j] != *j || !(b.is_finite() && *b >= 0.0))
+        {
+            return Err(FluidError::InvalidParameter {
+                field: "added drag".into(),
+                reason: format!("node {j} with β = {b}: need a master node and finite β ≥ 0"),
+            });
+        }
         let n_el = self.disc.mesh.n_elements();
         if let Some(&(e, k)) = kappa.iter().find(|(e, k)| *e >= n_el || !(k.is_finite() && *k >= 0.0)) {
             return Err(FluidError::InvalidParameter {
@@ -213,6 +233,7 @@ impl StokesFlow {
             &mut self.matrices,
             &mut self.r0,
         );
+        crate::assembly::add_nodal_drag(&self.disc.dofs, drag, &mut self.matrices, &mut self.r0);
         let ctx = Context { mesh: &self.disc.mesh, dofs: &self.disc.dofs, viscosity: self.physics.viscosity };
         self.solver.update(&self.matrices.k_ff, ctx)
     }
