@@ -40,6 +40,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use ifem_aggregation::{Morse, Periodicity, Surface, SurfaceForceOptions, SurfaceInteraction};
+use ifem_fluid::deflation::RigidGroup;
 use ifem_fluid::observables::couette_effective_viscosity;
 use ifem_fluid::{Axis, BoundaryConditions, BoxMesh, FlowField, FluidParams, SolverOptions, StokesFlow};
 use ifem_rkpm::material::MooneyRivlin;
@@ -48,6 +49,9 @@ use ifem_rkpm::solid::Parallelism;
 use crate::CoreError;
 use crate::cells::{CellModel, Placement};
 use crate::transfer::{FluidCloud, PeriodicAxis, Transfer};
+
+/// Smallest relative tolerance of the iterative fluid solver when cells stiffen the operator.
+pub const ITERATIVE_TOL_WITH_CELLS: f64 = 1e-8;
 
 /// Time integration of the solid–fluid coupling.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -302,7 +306,14 @@ impl ShearSimulation {
         let mesh = shear.mesh()?.build();
         let bc = BoundaryConditions::couette_box(shear.wall_speed(), [0.5 * lx, 0.0, 0.0]);
         let params = FluidParams { viscosity: shear.viscosity, ..Default::default() };
-        let flow = StokesFlow::new(mesh, bc, params, None, solver)?;
+        // with stiff cells the operator's contrast κ/μ ~ 1e7 puts the round-off floor of the
+        // relative residual near 1e-9: FGMRES at 1e-10 then crawls (measured: 5000 iterations
+        // short of 1e-10, 300 to 1e-8 with the rigid coarse space), so 1e-8 is the floor here
+        let mut solver = solver.clone();
+        if cells.as_ref().is_some_and(|c| !c.placements.is_empty()) {
+            solver.rel_tol = solver.rel_tol.max(ITERATIVE_TOL_WITH_CELLS);
+        }
+        let flow = StokesFlow::new(mesh, bc, params, None, &solver)?;
         let mut sim = Self {
             flow,
             shear,
@@ -529,11 +540,53 @@ impl ShearSimulation {
         beta.into_iter().collect()
     }
 
+    /// The stiff region of every cell as a rigid group for the iterative solver's coarse space:
+    /// all nodes of the elements that get the cell's implicit stiffness, with positions taken as
+    /// minimum images about the cell centre (continuous across periodic faces).
+    fn rigid_groups(&self, t: &Transfer) -> Vec<RigidGroup> {
+        let Some(cells) = self.cells.as_ref() else { return Vec::new() };
+        if self.flow.linear_solver().is_direct() {
+            return Vec::new();
+        }
+        let mesh = &self.flow.disc.mesh;
+        let master = &self.flow.disc.dofs.master;
+        let n = cells.model.n_nodes();
+        let [lx, _, lz] = self.shear.size;
+        let image = |d: f64, l: f64| d - l * (d / l).round();
+        cells
+            .positions
+            .iter()
+            .enumerate()
+            .map(|(c, x)| {
+                let centre = cells.model.center(x);
+                let mut elements: Vec<usize> = (c * n..(c + 1) * n)
+                    .flat_map(|i| t.w.outer_view(i).expect("row").indices().to_vec())
+                    .flat_map(|j| self.elements_of[j].iter().copied())
+                    .collect();
+                elements.sort_unstable();
+                elements.dedup();
+                let mut nodes: Vec<usize> =
+                    elements.iter().flat_map(|&e| mesh.element(e).iter().map(|&v| master[v])).collect();
+                nodes.sort_unstable();
+                nodes.dedup();
+                let positions = nodes
+                    .iter()
+                    .map(|&j| {
+                        let p = mesh.nodes[j];
+                        [centre.x + image(p[0] - centre.x, lx), p[1], centre.z + image(p[2] - centre.z, lz)]
+                    })
+                    .collect();
+                RigidGroup { nodes, positions }
+            })
+            .collect()
+    }
+
     /// Sets the implicit terms of a step of length `h` at transfer `t`.
     fn set_implicit_terms(&mut self, t: &Transfer, h: f64) -> Result<(), CoreError> {
         let kappa = self.stiffening(t, h);
         let drag = self.tether_drag(t, h);
-        self.flow.set_added_terms(&kappa, &drag)?;
+        let groups = self.rigid_groups(t);
+        self.flow.set_added_terms_with_groups(&kappa, &drag, &groups)?;
         self.counters.factorizations += 1;
         Ok(())
     }

@@ -32,6 +32,7 @@
 pub mod assembly;
 pub mod bc;
 pub mod block_preconditioner;
+pub mod deflation;
 pub mod dofmap;
 pub mod element;
 pub mod error;

@@ -202,6 +202,17 @@ impl StokesFlow {
         kappa: &[(usize, f64)],
         drag: &[(usize, f64)],
     ) -> Result<(), FluidError> {
+        self.set_added_terms_with_groups(kappa, drag, &[])
+    }
+
+    /// [`Self::set_added_terms`] with the rigid groups of the stiff regions, used by the iterative
+    /// solver as a coarse space ([`crate::deflation`]).
+    pub fn set_added_terms_with_groups(
+        &mut self,
+        kappa: &[(usize, f64)],
+        drag: &[(usize, f64)],
+        groups: &[crate::deflation::RigidGroup],
+    ) -> Result<(), FluidError> {
         let n_nodes = self.disc.mesh.n_nodes();
         if let Some(&(j, b)) = drag
             .iter()
@@ -235,7 +246,8 @@ impl StokesFlow {
         );
         crate::assembly::add_nodal_drag(&self.disc.dofs, drag, &mut self.matrices, &mut self.r0);
         let ctx = Context { mesh: &self.disc.mesh, dofs: &self.disc.dofs, viscosity: self.physics.viscosity };
-        self.solver.update(&self.matrices.k_ff, ctx)
+        self.solver.update(&self.matrices.k_ff, ctx)?;
+        self.solver.set_rigid_groups(&self.matrices.k_ff, &self.disc.dofs, groups)
     }
 
     /// The solved operator `K_ff`.

@@ -8,6 +8,7 @@
 use ifem_linalg::{CsMat, DirectSolver, Fgmres, GmresOptions, Ilu0, Preconditioner, fgmres};
 
 use crate::block_preconditioner::BlockPreconditioner;
+use crate::deflation::{Deflation, RigidGroup};
 use crate::dofmap::DofMap;
 use crate::mesh::Mesh;
 
@@ -81,7 +82,21 @@ pub enum LinearSolver {
         workspace: std::sync::Mutex<Fgmres>,
         /// Iteration options.
         options: GmresOptions,
+        /// Optional coarse correction on rigid motions of stiff regions.
+        deflation: Option<Deflation>,
     },
+}
+
+/// The preconditioner with its coarse correction.
+struct Deflated<'a> {
+    prec: &'a IterativePreconditioner,
+    deflation: &'a Deflation,
+}
+
+impl Preconditioner for Deflated<'_> {
+    fn apply(&self, r: &[f64], z: &mut [f64]) {
+        self.deflation.apply(r, z, |a, b| self.prec.apply(a, b));
+    }
 }
 
 /// The preconditioners of the iterative path.
@@ -158,6 +173,7 @@ impl LinearSolver {
                     max_iter: opts.max_iter,
                     ..Default::default()
                 },
+                deflation: None,
             })
         }
     }
@@ -182,10 +198,12 @@ impl LinearSolver {
                 let rel = d.solve_refined(k, x, 2)?;
                 SolveStats { iterations: 0, relative_residual: Some(rel) }
             }
-            LinearSolver::Iterative { prec, workspace, options } => {
-                let rep = match workspace.lock() {
-                    Ok(mut ws) => ws.solve(k, prec, b, x, options)?,
-                    Err(_) => fgmres(k, prec, b, x, options)?,
+            LinearSolver::Iterative { prec, workspace, options, deflation } => {
+                let rep = match (deflation, workspace.lock()) {
+                    (Some(d), Ok(mut ws)) => ws.solve(k, &Deflated { prec, deflation: d }, b, x, options)?,
+                    (Some(d), Err(_)) => fgmres(k, &Deflated { prec, deflation: d }, b, x, options)?,
+                    (None, Ok(mut ws)) => ws.solve(k, prec, b, x, options)?,
+                    (None, Err(_)) => fgmres(k, prec, b, x, options)?,
                 };
                 SolveStats { iterations: rep.iterations, relative_residual: Some(rep.relative_residual) }
             }
@@ -194,6 +212,20 @@ impl LinearSolver {
             return Err(FluidError::NonFinite { what: "linear solution" });
         }
         Ok(stats)
+    }
+
+    /// Sets (or clears, with no groups) the rigid-motion coarse correction of the iterative
+    /// path ([`crate::deflation`]) for operator `k`; the direct path ignores it.
+    pub fn set_rigid_groups(
+        &mut self,
+        k: &CsMat<f64>,
+        dofs: &DofMap,
+        groups: &[RigidGroup],
+    ) -> Result<(), FluidError> {
+        if let LinearSolver::Iterative { deflation, .. } = self {
+            *deflation = Deflation::new(k, dofs, groups)?;
+        }
+        Ok(())
     }
 
     /// Whether this is the direct path.

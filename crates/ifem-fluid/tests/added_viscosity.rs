@@ -95,3 +95,54 @@ fn rigid_motions_cost_nothing() {
     let energy: f64 = s.iter().zip(&y).map(|(a, b)| a * b).sum();
     assert!((energy / 64.0 - 1.0).abs() < 1e-9, "shear energy {energy}, expected κ γ̇² V = 64");
 }
+
+#[test]
+fn deflation_is_exact_on_its_coarse_space() {
+    // P_def (K Z y) = Z y whatever the inner preconditioner: here a zero one
+    use ifem_fluid::deflation::{Deflation, RigidGroup};
+    let mut flow = flow();
+    let mesh = &flow.disc.mesh;
+    let inner: Vec<usize> = (0..mesh.n_nodes()).filter(|&n| mesh.nodes[n][1].abs() < 5.0).collect();
+    let kappa: Vec<_> = (0..mesh.n_elements()).map(|e| (e, 1e3)).collect();
+    let group = RigidGroup {
+        positions: inner.iter().map(|&n| mesh.nodes[n]).collect(),
+        nodes: inner.iter().map(|&n| flow.disc.dofs.master[n]).collect(),
+    };
+    flow.set_added_viscosity(&kappa).unwrap();
+    let k = flow.operator().clone();
+    let mut g = group.clone();
+    // masters only, once each (periodic slaves map onto masters)
+    let mut seen = std::collections::HashSet::new();
+    let keep: Vec<bool> = g.nodes.iter().map(|n| seen.insert(*n)).collect();
+    g.nodes = g.nodes.iter().zip(&keep).filter(|(_, k)| **k).map(|(n, _)| *n).collect();
+    g.positions = g.positions.iter().zip(&keep).filter(|(_, k)| **k).map(|(p, _)| *p).collect();
+    let d = Deflation::new(&k, &flow.disc.dofs, &[g.clone()]).unwrap().expect("coarse space");
+    assert_eq!(d.len(), 6);
+    // a rigid rotation about z of the group's nodes, y = e_6
+    let mut zy = vec![0.0; k.rows()];
+    let c: [f64; 3] = {
+        let m = g.positions.len() as f64;
+        let mut c = [0.0; 3];
+        for p in &g.positions {
+            for a in 0..3 {
+                c[a] += p[a] / m;
+            }
+        }
+        c
+    };
+    for (&n, p) in g.nodes.iter().zip(&g.positions) {
+        let v = [-(p[1] - c[1]), p[0] - c[0], 0.0];
+        for comp in 0..3 {
+            if let ifem_fluid::dofmap::Dof::Free(i) = flow.disc.dofs.dof(n, comp) {
+                zy[i] = v[comp];
+            }
+        }
+    }
+    let mut r = vec![0.0; k.rows()];
+    ifem_linalg::spmv(&k, &zy, &mut r).unwrap();
+    let mut z = vec![0.0; k.rows()];
+    d.apply(&r, &mut z, |_, out| out.fill(0.0));
+    let err = z.iter().zip(&zy).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt();
+    let norm = zy.iter().map(|a| a * a).sum::<f64>().sqrt();
+    assert!(err < 1e-8 * norm, "coarse correction error {err} (norm {norm})");
+}
