@@ -80,6 +80,9 @@ pub struct StepOptions {
     pub max_substeps: usize,
     /// Raise α when the measured stability number exceeds 1 (off: α stays as given, for tests).
     pub adapt_stiffening: bool,
+    /// Largest |V/V0 − 1| of any cell before the run stops as diverged (DESIGN §8: never continue
+    /// with garbage).
+    pub max_volume_drift: f64,
 }
 
 impl Default for StepOptions {
@@ -92,6 +95,7 @@ impl Default for StepOptions {
             power_iterations: 12,
             max_substeps: 1000,
             adapt_stiffening: true,
+            max_volume_drift: 0.05,
         }
     }
 }
@@ -763,7 +767,24 @@ impl ShearSimulation {
         let (mu, adhesion, elastic, spins) = last.expect("at least one sub-step");
         self.time += dt;
         self.steps += 1;
-        Ok(self.report(mu, adhesion, elastic, spins, substeps))
+        let report = self.report(mu, adhesion, elastic, spins, substeps);
+        if let Some((c, v)) = report
+            .relative_volumes
+            .iter()
+            .enumerate()
+            .find(|(_, v)| (*v - 1.0).abs() > self.options.max_volume_drift)
+        {
+            return Err(CoreError::Diverged {
+                step: self.steps,
+                time: self.time,
+                cause: format!(
+                    "cell {c} changed its volume by {:+.2} % (bound {} %): a cell closer to a wall or another cell than the transfer support (1.6 fluid elements) is torn by the flow there; refine the mesh or move the cell",
+                    100.0 * (v - 1.0),
+                    100.0 * self.options.max_volume_drift
+                ),
+            });
+        }
+        Ok(report)
     }
 
     /// One coupled update of length `h`.

@@ -332,3 +332,19 @@ fn an_anchored_cell_does_not_rotate() {
     assert!(held.elastic_energy.is_finite() && (held.relative_volumes[0] - 1.0).abs() < 5e-3);
     assert!(held.stability_number.unwrap() < 2.0);
 }
+
+#[test]
+fn a_volume_drift_beyond_the_bound_stops_the_run() {
+    let model = small_cell(EvansFung::paper());
+    let pl = vec![Placement::new([12.0, 2.0, 0.0], [1.0, 1.0, 0.0]).unwrap()];
+    let opts = StepOptions { dt: 0.02, max_volume_drift: 1e-12, ..Default::default() };
+    let mut s =
+        sim(3.0, Some(spec(&model, MooneyRivlin::preset(Stiffness::Normal), pl)), None, opts).unwrap();
+    match s.step() {
+        Err(CoreError::Diverged { step, cause, .. }) => {
+            assert_eq!(step, 1);
+            assert!(cause.contains("cell 0") && cause.contains("volume"), "{cause}");
+        }
+        other => panic!("expected a stop, got {other:?}"),
+    }
+}
