@@ -272,6 +272,17 @@ pub struct ShearSimulation {
     plain_field: Option<FlowField>,
 }
 
+/// Elastic forces and energy of one cell.
+type CellForce = (Vec<Vector3<f64>>, f64);
+
+/// What a sub-step measured: μ_eff, adhesion and elastic energy, spins.
+struct Substep {
+    mu: f64,
+    adhesion: f64,
+    elastic: f64,
+    spins: Vec<[f64; 3]>,
+}
+
 /// Forces of one configuration.
 struct Forces {
     particles: Vec<[f64; 3]>,
@@ -302,7 +313,7 @@ impl ShearSimulation {
         for (i, &l) in shear.size.iter().enumerate() {
             check_positive(&format!("domain.size_um[{i}]"), l, "µm")?;
         }
-        if shear.elements.iter().any(|&n| n == 0) {
+        if shear.elements.contains(&0) {
             return Err(CoreError::invalid("domain.elements", "need at least one element per axis"));
         }
         check_positive("numerics.stiffening", options.stiffening, "dimensionless")?;
@@ -419,7 +430,7 @@ impl ShearSimulation {
         let mut elastic_energy = 0.0;
         let mut f: Vec<Vector3<f64>> = vec![Vector3::zeros(); n * cells.positions.len()];
         if cells.elasticity {
-            let per_cell: Result<Vec<(Vec<Vector3<f64>>, f64)>, CoreError> = cells
+            let per_cell: Result<Vec<CellForce>, CoreError> = cells
                 .positions
                 .par_iter()
                 .map(|x| {
@@ -764,7 +775,7 @@ impl ShearSimulation {
         for _ in 0..substeps {
             last = Some(self.substep(h, check_due)?);
         }
-        let (mu, adhesion, elastic, spins) = last.expect("at least one sub-step");
+        let Substep { mu, adhesion, elastic, spins } = last.expect("at least one sub-step");
         self.time += dt;
         self.steps += 1;
         let report = self.report(mu, adhesion, elastic, spins, substeps);
@@ -788,7 +799,7 @@ impl ShearSimulation {
     }
 
     /// One coupled update of length `h`.
-    fn substep(&mut self, h: f64, check_due: bool) -> Result<(f64, f64, f64, Vec<[f64; 3]>), CoreError> {
+    fn substep(&mut self, h: f64, check_due: bool) -> Result<Substep, CoreError> {
         let x = self.all_positions();
         let t0 = Instant::now();
         let t = self.cloud.as_ref().expect("cells").transfer(&x)?;
@@ -840,7 +851,7 @@ impl ShearSimulation {
                 cause: "non-finite particle position or wall force".into(),
             });
         }
-        Ok((mu, forces.adhesion_energy, forces.elastic_energy, spins))
+        Ok(Substep { mu, adhesion: forces.adhesion_energy, elastic: forces.elastic_energy, spins })
     }
 
     fn mu_eff(&self, f: &FlowField) -> Result<f64, CoreError> {

@@ -2,6 +2,8 @@
 //! the coupled step): uniform κ in Couette flow gives μ + κ exactly; a layered κ gives the
 //! series (harmonic) viscosity of a layered Couette flow; rigid rotations cost nothing.
 
+#![allow(clippy::needless_range_loop)]
+
 use ifem_fluid::assembly::{Pattern, add_symmetric_viscosity};
 use ifem_fluid::dofmap::DofMap;
 use ifem_fluid::observables::couette_effective_viscosity;
