@@ -1,0 +1,74 @@
+//! One coupled IFEM step (issue 4 item 9): the shear-app default scene (2 cells of 1744
+//! particles, semi-implicit coupling at dt = 20 ms) on fluid meshes of growing size.
+//!
+//! `cargo bench -p ifem-benches --bench coupled` — bench names `coupled/step/<NXxNYxNZ>`, the
+//! element counts of the fluid mesh (the scene's own is 24x24x8). `IFEM_BENCH_COUPLED_MESHES`
+//! picks the meshes (default `16x16x6,24x24x8,32x32x10`).
+//!
+//! The run is set up once per mesh, outside the timed loop, and a few steps are taken before
+//! timing so that the step-0 stability measurement (power iteration, ~13 Stokes solves and up
+//! to 6 extra refactorizations) is excluded. The periodic measurements are switched off
+//! (`stability_check_every` = 10⁹), so every timed step is the same work: transfer, forces, one
+//! refactorization of the stiffened operator and one solve. The scene's state keeps evolving
+//! from one iteration to the next (the cells move), as in a real run. The cost of a stability
+//! measurement is in `examples/coupled_breakdown.rs`.
+
+use std::hint::black_box;
+use std::time::Duration;
+
+use criterion::{Criterion, SamplingMode, criterion_group, criterion_main};
+use ifem_core::run::Run;
+use ifem_core::scene::Scene;
+use ifem_fluid::SolverOptions;
+
+const DEFAULT_SCENE: &str = include_str!("../../apps/shear-app/scenes/default.toml");
+
+/// Steps taken before timing (step 0 carries the stability measurement).
+const WARM_UP_STEPS: usize = 3;
+
+fn meshes() -> Vec<[usize; 3]> {
+    let spec =
+        std::env::var("IFEM_BENCH_COUPLED_MESHES").unwrap_or_else(|_| "16x16x6,24x24x8,32x32x10".into());
+    spec.split(',')
+        .filter(|s| !s.trim().is_empty())
+        .map(|s| {
+            let v: Vec<usize> = s
+                .trim()
+                .split('x')
+                .map(|n| n.parse().expect("IFEM_BENCH_COUPLED_MESHES: NXxNYxNZ"))
+                .collect();
+            assert!(v.len() == 3 && !v.contains(&0), "IFEM_BENCH_COUPLED_MESHES: NXxNYxNZ, got {s}");
+            [v[0], v[1], v[2]]
+        })
+        .collect()
+}
+
+fn coupled_step(c: &mut Criterion) {
+    let mut group = c.benchmark_group("coupled/step");
+    group.sample_size(10).measurement_time(Duration::from_secs(30)).sampling_mode(SamplingMode::Flat);
+    for elements in meshes() {
+        let mut scene = Scene::from_toml(DEFAULT_SCENE).expect("default scene");
+        scene.domain.elements = elements;
+        scene.time.stability_check_every = 1_000_000_000;
+        let mut run = Run::new(scene, None, &SolverOptions::default()).expect("set-up");
+        for _ in 0..WARM_UP_STEPS {
+            run.step().expect("warm-up step");
+        }
+        eprintln!(
+            "coupled/step/{}x{}x{}: {} fluid nodes, {} unknowns, {} cells × {} particles",
+            elements[0],
+            elements[1],
+            elements[2],
+            run.sim.flow.disc.mesh.n_nodes(),
+            run.sim.flow.disc.dofs.n_free,
+            run.sim.n_cells(),
+            run.sim.cells.as_ref().map_or(0, |c| c.model.n_nodes())
+        );
+        let name = format!("{}x{}x{}", elements[0], elements[1], elements[2]);
+        group.bench_function(name, |b| b.iter(|| black_box(run.step().expect("coupled step").mu_eff)));
+    }
+    group.finish();
+}
+
+criterion_group!(benches, coupled_step);
+criterion_main!(benches);
