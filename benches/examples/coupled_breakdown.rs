@@ -7,7 +7,12 @@
 //! ```text
 //! cargo run --release -p ifem-benches --example coupled_breakdown -- <steps> [scene.toml]
 //!     [--solver auto|direct|iterative] [--elements NX,NY,NZ] [--limit-gib G] [--limit-min M]
+//!     [--power-iterations K]
 //! ```
+//!
+//! `--power-iterations K` changes the power iterations per stability measurement (default 12,
+//! each one a Stokes solve): a cheaper step 0 for timing the plain steps on a slow solver; the
+//! stability number it reports is then only a lower bound.
 //!
 //! Without a scene file the shear-app default scene is used. A watchdog stops the process (exit
 //! code 3) when the resident set exceeds `--limit-gib` (default 20) or the run exceeds
@@ -56,7 +61,7 @@ fn load1() -> f64 {
 fn usage(msg: &str) -> ! {
     eprintln!("{msg}");
     eprintln!(
-        "usage: coupled_breakdown <steps> [scene.toml] [--solver auto|direct|iterative] [--elements NX,NY,NZ] [--limit-gib G] [--limit-min M]"
+        "usage: coupled_breakdown <steps> [scene.toml] [--solver auto|direct|iterative] [--elements NX,NY,NZ] [--limit-gib G] [--limit-min M] [--power-iterations K]"
     );
     std::process::exit(2);
 }
@@ -104,6 +109,7 @@ fn main() {
     let mut elements: Option<[usize; 3]> = None;
     let mut limit_gib = 20.0;
     let mut limit_min = 40.0;
+    let mut power_iterations: Option<usize> = None;
     let mut it = args.iter();
     while let Some(a) = it.next() {
         let mut value = || it.next().unwrap_or_else(|| usage(&format!("{a} needs a value"))).clone();
@@ -124,6 +130,10 @@ fn main() {
                 elements = Some([v[0], v[1], v[2]]);
             }
             "--limit-gib" => limit_gib = value().parse().unwrap_or_else(|_| usage("--limit-gib: number")),
+            "--power-iterations" => {
+                power_iterations =
+                    Some(value().parse().unwrap_or_else(|_| usage("--power-iterations: integer")))
+            }
             "--limit-min" => limit_min = value().parse().unwrap_or_else(|_| usage("--limit-min: number")),
             s if steps.is_none() && !s.starts_with("--") => {
                 steps = Some(s.parse().unwrap_or_else(|_| usage("steps: a positive integer")));
@@ -172,14 +182,15 @@ fn main() {
 
     println!("scene: {name} ({})", scene.title);
     println!(
-        "domain {:?} µm, elements {:?}, band {} µm × {}; shear {} 1/s; dt {} s; stability check every {} steps; solver {kind:?}",
+        "domain {:?} µm, elements {:?}, band {} µm × {}; shear {} 1/s; dt {} s; stability check every {} steps ({} power iterations); solver {kind:?}",
         scene.domain.size_um,
         scene.domain.elements,
         scene.domain.band_half_width_um,
         scene.domain.band_ratio,
         scene.flow.shear_rate_per_s,
         scene.time.dt_s,
-        scene.time.stability_check_every
+        scene.time.stability_check_every,
+        power_iterations.unwrap_or(12)
     );
     let solver = SolverOptions { kind, ..Default::default() };
     let t0 = Instant::now();
@@ -188,6 +199,9 @@ fn main() {
         std::process::exit(1);
     });
     let setup = t0.elapsed().as_secs_f64();
+    if let Some(k) = power_iterations {
+        run.sim.options.power_iterations = k.max(1);
+    }
     let direct = matches!(run.sim.flow.linear_solver(), LinearSolver::Direct(_));
     let particles = run.sim.cells.as_ref().map_or(0, |c| c.model.n_nodes());
     println!(

@@ -2,14 +2,18 @@
 //! eq. 20, the adhesion energy and the cells' motion over time.
 //!
 //! `cargo run --release -p shear-app` runs the embedded default scene (`scenes/default.toml`);
-//! `--scene FILE` runs any scene. Logs go to stderr; `--json` prints one JSON summary on stdout.
-//! Observables are written to `<out>/observables.csv` and the summary to `<out>/summary.json`.
+//! `--scene FILE` runs any scene; `--resume DIR` continues a checkpointed run. Progress (a bar on
+//! a terminal, log lines otherwise) goes to stderr; `--json` prints one JSON summary on stdout.
+//! Outputs in `<out>/`: `observables.csv`, `fluid.pvd` + `cells.pvd` with `fields/*.vtu`
+//! (ParaView), `checkpoint.msgpack`, `mu_eff.png`, `adhesion_energy.png`, `summary.json`.
 
 use std::path::PathBuf;
+use std::process::ExitCode;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
 use clap::Parser;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use ifem_core::run::Run;
 use ifem_core::scene::Scene;
 use ifem_fluid::{SolverKind, SolverOptions};
@@ -54,9 +58,15 @@ struct Args {
     /// Print one JSON object on stdout (logs stay on stderr).
     #[arg(long)]
     json: bool,
-    /// No log lines on stderr.
+    /// No progress bar and no log lines on stderr (errors still go there).
     #[arg(long)]
     quiet: bool,
+    /// Continue the run checkpointed in DIR (its scene and outputs; no scene options allowed).
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["scene", "out", "shear_rate", "viscosity", "elements", "band_refinement", "end_time", "dt", "no_cells", "overwrite"])]
+    resume: Option<PathBuf>,
+    /// Start again in an output directory that holds the checkpoint of an unfinished run.
+    #[arg(long)]
+    overwrite: bool,
 }
 
 fn parse_solver(s: &str) -> Result<SolverKind, String> {
@@ -118,20 +128,79 @@ fn scene(args: &Args) -> Result<Scene> {
     Ok(s)
 }
 
-fn main() -> Result<()> {
+/// Progress on stderr: a bar on a terminal, log lines otherwise; nothing with `--quiet`.
+struct Progress {
+    bar: ProgressBar,
+    quiet: bool,
+}
+
+impl Progress {
+    fn new(quiet: bool) -> Self {
+        let target = if quiet { ProgressDrawTarget::hidden() } else { ProgressDrawTarget::stderr() };
+        let bar = ProgressBar::with_draw_target(None, target);
+        Self { bar, quiet }
+    }
+
+    /// A log line that does not garble the bar.
+    fn log(&self, s: impl AsRef<str>) {
+        if self.quiet {
+        } else if self.bar.is_hidden() {
+            eprintln!("shear-app: {}", s.as_ref());
+        } else {
+            self.bar.println(format!("shear-app: {}", s.as_ref()));
+        }
+    }
+
+    fn start(&self, done: usize, total: usize) {
+        self.bar.set_length(total as u64);
+        self.bar.set_position(done as u64);
+        self.bar.reset_eta();
+        let style = ProgressStyle::with_template(
+            "{spinner} [{elapsed_precise}] {wide_bar} {pos}/{len} steps ({per_sec}, ETA {eta}) {msg}",
+        )
+        .expect("valid template");
+        self.bar.set_style(style);
+    }
+}
+
+fn main() -> ExitCode {
     let args = Args::parse();
-    let scene = scene(&args)?;
-    let out = args.out.clone().unwrap_or_else(|| PathBuf::from(&scene.output.dir));
-    let log = |s: String| {
-        if !args.quiet {
-            eprintln!("shear-app: {s}");
+    let progress = Progress::new(args.quiet);
+    match run(&args, &progress) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            progress.bar.abandon();
+            eprintln!("shear-app: error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(args: &Args, progress: &Progress) -> Result<()> {
+    let t0 = Instant::now();
+    let mut run = match &args.resume {
+        Some(dir) => {
+            let solver = (args.solver != SolverKind::Auto).then_some(args.solver);
+            let run = Run::resume(dir, solver).with_context(|| format!("resuming the run in {}", dir.display()))?;
+            progress.log(format!("resumed at step {} of {} (t = {:.4} s)", run.sim.steps, run.total_steps(), run.sim.time));
+            run
+        }
+        None => {
+            let scene = scene(args)?;
+            let out = args.out.clone().unwrap_or_else(|| PathBuf::from(&scene.output.dir));
+            progress.log(format!("scene: {}", if scene.title.is_empty() { "(untitled)" } else { &scene.title }));
+            if args.overwrite {
+                let ck = out.join(ifem_core::checkpoint::FILE_NAME);
+                if ck.exists() {
+                    std::fs::remove_file(&ck).with_context(|| format!("removing {}", ck.display()))?;
+                }
+            }
+            let solver = SolverOptions { kind: args.solver, ..Default::default() };
+            Run::new(scene, Some(out), &solver).context("setting up the run")?
         }
     };
-    log(format!("scene: {}", if scene.title.is_empty() { "(untitled)" } else { &scene.title }));
-    let t0 = Instant::now();
-    let solver = SolverOptions { kind: args.solver, ..Default::default() };
-    let mut run = Run::new(scene, Some(out.clone()), &solver).context("setting up the run")?;
-    log(format!(
+    let out = run.out_dir().map(|p| p.to_path_buf()).unwrap_or_default();
+    progress.log(format!(
         "box {:?} µm, {} fluid nodes, {} cells, shear rate {} 1/s, dt = {} s, end {} s; set up in {:.2} s",
         run.scene.domain.size_um,
         run.sim.flow.disc.mesh.n_nodes(),
@@ -142,30 +211,35 @@ fn main() -> Result<()> {
         t0.elapsed().as_secs_f64()
     ));
     for r in &run.effects.reasons {
-        log(r.clone());
+        progress.log(r);
     }
     if let Some(i) = &run.interaction {
-        log(format!("interaction: {i}"));
+        progress.log(format!("interaction: {i}"));
     }
-    log(format!("parameter set: {}", run.parameter_set));
+    progress.log(format!("parameter set: {}", run.parameter_set));
     let total = run.total_steps();
     let every = (total / 20).max(1);
+    let first = run.sim.steps;
+    progress.start(first, total);
     while !run.finished() {
         let next = run.sim.steps + 1;
-        let r = run.step().with_context(|| format!("step {next} (output kept in {})", out.display()))?;
+        let r = run.step().with_context(|| format!("step {next} (outputs in {})", out.display()))?;
         let (time, mu, ead) = (r.time, r.mu_eff, r.adhesion_energy);
         let drift = r.relative_volumes.iter().map(|v| (v - 1.0).abs()).fold(0.0, f64::max);
         let k = run.sim.steps;
-        if k % every == 0 || k == total {
-            let per = run.elapsed() / k as f64;
-            log(format!(
+        progress.bar.set_position(k as u64);
+        progress.bar.set_message(format!("t = {time:.4} s, µ_eff = {mu:.4e} Pa·s, E_ad = {ead:.3e} aJ"));
+        if progress.bar.is_hidden() && (k % every == 0 || k == total) {
+            let per = run.elapsed() / (k - first) as f64;
+            progress.log(format!(
                 "step {k}/{total}  t = {time:.4} s  µ_eff = {mu:.4e} Pa·s  E_ad = {ead:.3e} aJ  max |ΔV/V| = {drift:.1e}  {per:.2} s/step  ETA {:.0} s",
                 per * (total - k) as f64
             ));
         }
     }
+    progress.bar.finish_and_clear();
     let summary = run.finish().context("writing the summary")?;
-    log(format!(
+    progress.log(format!(
         "µ_eff = {:.6e} Pa·s (µ_eff/µ = {:.4}, averaged over t ≥ {} s), adhesion energy {:.4e} aJ, max volume drift {:.2e}, {:.2} s/step; outputs in {}",
         summary.mu_eff_pa_s,
         summary.mu_relative,

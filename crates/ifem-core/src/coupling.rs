@@ -48,7 +48,7 @@ use ifem_rkpm::solid::Parallelism;
 
 use crate::CoreError;
 use crate::cells::{CellModel, Placement};
-use crate::transfer::{FluidCloud, PeriodicAxis, Transfer};
+use crate::transfer::{FluidCloud, PeriodicAxis, SUPPORT_FACTOR, Transfer, node_extents};
 
 /// Smallest relative tolerance of the iterative fluid solver when cells stiffen the operator.
 pub const ITERATIVE_TOL_WITH_CELLS: f64 = 1e-8;
@@ -184,7 +184,7 @@ pub struct CellSet {
 }
 
 /// How many times each kind of work was done (a switched-off effect stays at zero).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Counters {
     /// Fluid solves (including those of stability measurements).
     pub fluid_solves: usize,
@@ -201,7 +201,7 @@ pub struct Counters {
 }
 
 /// Wall-clock seconds spent per part of the step (accumulated).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct Breakdown {
     /// Fluid: assembly of the implicit term, refactorization, solves.
     pub fluid: f64,
@@ -216,7 +216,7 @@ pub struct Breakdown {
 }
 
 /// What one step measured.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StepReport {
     /// Time at the end of the step (s).
     pub time: f64,
@@ -270,6 +270,46 @@ pub struct ShearSimulation {
     explicit_substeps: Option<usize>,
     last_lambda: Option<f64>,
     plain_field: Option<FlowField>,
+    initial_surface: Vec<Vec<Point3<f64>>>,
+    last_fields: Option<StepFields>,
+}
+
+/// The evolving state of a [`ShearSimulation`]: everything a step reads that the set-up does not
+/// rebuild. Restoring it into a simulation set up from the same scene continues the run exactly
+/// (checkpoints; the last good state when a step fails).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SimState {
+    /// Time (s).
+    pub time: f64,
+    /// Steps taken.
+    pub steps: usize,
+    /// Current factor α of the implicit stiffness.
+    pub stiffening: f64,
+    /// Explicit sub-steps per step, once measured.
+    pub explicit_substeps: Option<usize>,
+    /// Last stability number.
+    pub stability_number: Option<f64>,
+    /// Particle positions of every cell (µm, unwrapped).
+    pub positions: Vec<Vec<[f64; 3]>>,
+    /// Initial guess of the next iterative fluid solve (the last solution's free unknowns).
+    pub warm_start: Vec<f64>,
+    /// Work counters.
+    pub counters: Counters,
+    /// Seconds per part.
+    pub breakdown: Breakdown,
+}
+
+/// The fields of the last completed step, for output.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StepFields {
+    /// Fluid velocity at every mesh node (µm/s).
+    pub velocity: Vec<[f64; 3]>,
+    /// Pressure at every mesh node (Pa).
+    pub pressure: Vec<f64>,
+    /// Velocity of every particle, cell after cell (µm/s).
+    pub particle_velocity: Vec<[f64; 3]>,
+    /// Aggregation traction (eq. 15, pN/µm²) at every outer-surface vertex, cell after cell.
+    pub tractions: Vec<[f64; 3]>,
 }
 
 /// Elastic forces and energy of one cell.
@@ -281,6 +321,7 @@ struct Substep {
     adhesion: f64,
     elastic: f64,
     spins: Vec<[f64; 3]>,
+    fields: StepFields,
 }
 
 /// Forces of one configuration.
@@ -288,6 +329,7 @@ struct Forces {
     particles: Vec<[f64; 3]>,
     adhesion_energy: f64,
     elastic_energy: f64,
+    tractions: Vec<[f64; 3]>,
 }
 
 fn check_positive(field: &str, v: f64, unit: &str) -> Result<(), CoreError> {
@@ -347,6 +389,8 @@ impl ShearSimulation {
             explicit_substeps: None,
             last_lambda: None,
             plain_field: None,
+            initial_surface: Vec::new(),
+            last_fields: None,
         };
         let Some(CellSpec { model, material, placements, elasticity, buoyancy, anchors }) =
             cells.filter(|c| !c.placements.is_empty())
@@ -360,7 +404,9 @@ impl ShearSimulation {
             PeriodicAxis { axis: 0, lo: 0.0, length: lx },
             PeriodicAxis { axis: 2, lo: -0.5 * lz, length: lz },
         ];
-        sim.cloud = Some(FluidCloud::new(mesh, master, &periodic, 1.6)?);
+        let positions: Vec<_> = placements.iter().map(|p| model.place(p)).collect();
+        check_resolution(mesh, &positions, model.membrane.params.shape.radius, [lx, lz])?;
+        sim.cloud = Some(FluidCloud::new(mesh, master, &periodic, SUPPORT_FACTOR)?);
         let mut elements_of = vec![Vec::new(); mesh.n_nodes()];
         for e in 0..mesh.n_elements() {
             for &n in mesh.element(e) {
@@ -378,8 +424,8 @@ impl ShearSimulation {
             })
             .collect();
         sim.elements_of = elements_of;
-        let positions: Vec<_> = placements.iter().map(|p| model.place(p)).collect();
         sim.initial_volumes = positions.iter().map(|x| model.enclosed_volume(x)).collect();
+        sim.initial_surface = positions.iter().map(|x| model.surface_positions(x)).collect();
         let g = 2.0 * (material.c1 + material.c2);
         let n = model.n_nodes();
         let mut tethers = Vec::new();
@@ -460,6 +506,7 @@ impl ShearSimulation {
         }
         self.breakdown.solid += t0.elapsed().as_secs_f64();
         let mut adhesion_energy = 0.0;
+        let mut tractions = Vec::new();
         if let Some(agg) = &self.aggregation {
             let t1 = Instant::now();
             let (points, areas, ids) = self.surface_arrays()?;
@@ -467,6 +514,7 @@ impl ShearSimulation {
             let r = agg.compute(&s)?;
             self.counters.neighbour_searches += 1;
             adhesion_energy = r.energy;
+            tractions = r.tractions;
             let ns = model.n_surface();
             for (c, chunk) in r.forces.chunks(ns).enumerate() {
                 model.add_surface_forces(chunk, &mut f[c * n..(c + 1) * n]);
@@ -480,7 +528,12 @@ impl ShearSimulation {
                 cause: "non-finite solid force".into(),
             });
         }
-        Ok(Forces { particles: f.iter().map(|v| [v.x, v.y, v.z]).collect(), adhesion_energy, elastic_energy })
+        Ok(Forces {
+            particles: f.iter().map(|v| [v.x, v.y, v.z]).collect(),
+            adhesion_energy,
+            elastic_energy,
+            tractions,
+        })
     }
 
     /// Surface points, areas and cell ids of all cells.
@@ -742,6 +795,12 @@ impl ShearSimulation {
             self.steps += 1;
             let f = self.plain_field.as_ref().expect("solved");
             let mu = self.mu_eff(f)?;
+            self.last_fields = Some(StepFields {
+                velocity: f.velocity.clone(),
+                pressure: f.pressure.clone(),
+                particle_velocity: Vec::new(),
+                tractions: Vec::new(),
+            });
             return Ok(self.report(mu, 0.0, 0.0, Vec::new(), 1));
         }
         let dt = self.options.dt;
@@ -775,7 +834,7 @@ impl ShearSimulation {
         for _ in 0..substeps {
             last = Some(self.substep(h, check_due)?);
         }
-        let Substep { mu, adhesion, elastic, spins } = last.expect("at least one sub-step");
+        let Substep { mu, adhesion, elastic, spins, fields } = last.expect("at least one sub-step");
         self.time += dt;
         self.steps += 1;
         let report = self.report(mu, adhesion, elastic, spins, substeps);
@@ -789,13 +848,97 @@ impl ShearSimulation {
                 step: self.steps,
                 time: self.time,
                 cause: format!(
-                    "cell {c} changed its volume by {:+.2} % (bound {} %): a cell closer to a wall or another cell than the transfer support (1.6 fluid elements) is torn by the flow there; refine the mesh or move the cell",
+                    "cell {c} changed its volume by {:+.2} % (bound {} %): {}",
                     100.0 * (v - 1.0),
-                    100.0 * self.options.max_volume_drift
+                    100.0 * self.options.max_volume_drift,
+                    match self.last_lambda {
+                        Some(l) if l >= 2.0 => format!(
+                            "the coupling is unstable (stability number {l:.3} ≥ 2 at α = {:.3}); raise time.stiffening or leave adapt_stiffening on",
+                            self.alpha
+                        ),
+                        _ => "a cell closer to a wall or another cell than the transfer support (1.6 fluid elements) is torn by the flow there; refine the mesh or move the cell".into(),
+                    }
                 ),
             });
         }
+        self.last_fields = Some(fields);
         Ok(report)
+    }
+
+    /// The fields of the last completed step (`None` before the first step after set-up or a
+    /// restore from a checkpoint).
+    pub fn last_fields(&self) -> Option<&StepFields> {
+        self.last_fields.as_ref()
+    }
+
+    /// Every cell's outer-surface vertices at set-up (µm), for displacements.
+    pub fn initial_surfaces(&self) -> &[Vec<Point3<f64>>] {
+        &self.initial_surface
+    }
+
+    /// The evolving state (see [`SimState`]).
+    pub fn state(&self) -> SimState {
+        SimState {
+            time: self.time,
+            steps: self.steps,
+            stiffening: self.alpha,
+            explicit_substeps: self.explicit_substeps,
+            stability_number: self.last_lambda,
+            positions: self
+                .cells
+                .as_ref()
+                .map(|c| c.positions.iter().map(|x| x.iter().map(|p| [p.x, p.y, p.z]).collect()).collect())
+                .unwrap_or_default(),
+            warm_start: self.flow.warm_start().to_vec(),
+            counters: self.counters,
+            breakdown: self.breakdown,
+        }
+    }
+
+    /// Restores a state taken from a simulation set up from the same scene; checks that it fits
+    /// (cells, particles, unknowns, finite values). The last step's fields are kept.
+    pub fn restore(&mut self, s: &SimState) -> Result<(), CoreError> {
+        let n_cells = self.n_cells();
+        if s.positions.len() != n_cells {
+            return Err(CoreError::invalid(
+                "checkpoint.positions",
+                format!("holds {} cells, the scene places {n_cells}", s.positions.len()),
+            ));
+        }
+        if !(s.time.is_finite() && s.stiffening > 0.0 && s.stiffening.is_finite()) {
+            return Err(CoreError::invalid(
+                "checkpoint",
+                format!("time {} s or stiffening {} is not finite and positive", s.time, s.stiffening),
+            ));
+        }
+        if let Some(cells) = self.cells.as_mut() {
+            let n = cells.model.n_nodes();
+            for (c, x) in s.positions.iter().enumerate() {
+                if x.len() != n {
+                    return Err(CoreError::invalid(
+                        &format!("checkpoint.positions[{c}]"),
+                        format!("holds {} particles, the scene's cells have {n}", x.len()),
+                    ));
+                }
+                if x.iter().flatten().any(|v| !v.is_finite()) {
+                    return Err(CoreError::invalid(&format!("checkpoint.positions[{c}]"), "non-finite position"));
+                }
+            }
+            for (dst, src) in cells.positions.iter_mut().zip(&s.positions) {
+                for (p, q) in dst.iter_mut().zip(src) {
+                    *p = Point3::from(*q);
+                }
+            }
+        }
+        self.flow.set_warm_start(&s.warm_start)?;
+        self.time = s.time;
+        self.steps = s.steps;
+        self.alpha = s.stiffening;
+        self.explicit_substeps = s.explicit_substeps;
+        self.last_lambda = s.stability_number;
+        self.counters = s.counters;
+        self.breakdown = s.breakdown;
+        Ok(())
     }
 
     /// One coupled update of length `h`.
@@ -851,7 +994,13 @@ impl ShearSimulation {
                 cause: "non-finite particle position or wall force".into(),
             });
         }
-        Ok(Substep { mu, adhesion: forces.adhesion_energy, elastic: forces.elastic_energy, spins })
+        let fields = StepFields {
+            velocity: field.velocity,
+            pressure: field.pressure,
+            particle_velocity: v,
+            tractions: forces.tractions,
+        };
+        Ok(Substep { mu, adhesion: forces.adhesion_energy, elastic: forces.elastic_energy, spins, fields })
     }
 
     fn mu_eff(&self, f: &FlowField) -> Result<f64, CoreError> {
@@ -933,4 +1082,45 @@ pub fn move_particles(model: &CellModel, x: &mut [Point3<f64>], v: &[[f64; 3]], 
         *p = c + vc * h + rot * r + deformation * h;
     }
     w
+}
+
+/// Refuses a mesh too coarse for the transfer kernel: the support (1.6 × the local element
+/// extent, [`SUPPORT_FACTOR`]) of the fluid nodes inside any cell's bounding box must not exceed
+/// the cell radius along any axis, else the delta function (eqs. 18–19) smears a cell's forces
+/// over more than the cell and interpolates a velocity averaged over a region larger than it.
+pub fn check_resolution(
+    mesh: &ifem_fluid::mesh::Mesh,
+    cells: &[Vec<Point3<f64>>],
+    radius: f64,
+    period: [f64; 2],
+) -> Result<(), CoreError> {
+    let extent = node_extents(mesh);
+    let image = |d: f64, l: f64| d - l * (d / l).round();
+    for (c, x) in cells.iter().enumerate() {
+        let (lo, hi) = x.iter().fold(
+            (Vector3::repeat(f64::INFINITY), Vector3::repeat(f64::NEG_INFINITY)),
+            |(lo, hi), p| (lo.inf(&p.coords), hi.sup(&p.coords)),
+        );
+        let (mid, half) = ((lo + hi) * 0.5, (hi - lo) * 0.5);
+        let mut support = Vector3::<f64>::zeros();
+        for (n, p) in mesh.nodes.iter().enumerate() {
+            let d = [image(p[0] - mid.x, period[0]), p[1] - mid.y, image(p[2] - mid.z, period[1])];
+            if (0..3).all(|k| d[k].abs() <= half[k]) {
+                support = support.sup(&(extent[n] * SUPPORT_FACTOR));
+            }
+        }
+        if let Some(k) = (0..3).find(|&k| support[k] > radius) {
+            let h = support[k] / SUPPORT_FACTOR;
+            return Err(CoreError::invalid(
+                "domain.elements",
+                format!(
+                    "mesh too coarse for the transfer kernel at cell {c}: its support along {} is {:.3} µm ({SUPPORT_FACTOR} × the local element size {h:.3} µm), more than the cell radius {radius} µm; refine the mesh to elements of at most {:.3} µm there",
+                    ["x", "y", "z"][k],
+                    support[k],
+                    radius / SUPPORT_FACTOR
+                ),
+            ));
+        }
+    }
+    Ok(())
 }

@@ -39,7 +39,9 @@
 
 pub mod cells;
 pub mod coupling;
+pub mod checkpoint;
 pub mod effects;
+pub mod output;
 pub mod run;
 pub mod scene;
 pub mod transfer;

@@ -1,5 +1,6 @@
-//! A run of a scene: set-up from the scene, the step loop's observables written to
-//! `observables.csv`, and the summary.
+//! A run of a scene: set-up from the scene, the step loop with its outputs (`observables.csv`,
+//! ParaView frames, checkpoints), resume from a checkpoint, the last good state on failure, and
+//! the summary with its plots.
 //!
 //! CSV columns (one row every `output.every` steps and at the last step): `step, time_s,
 //! mu_eff_pa_s, adhesion_energy_aj, elastic_energy_aj`, then per cell `c`: `vol_rel_c`
@@ -7,18 +8,22 @@
 //! (disc axis), `spin_z_c` (rigid angular velocity about z, 1/s).
 
 use std::fs::File;
-use std::io::{BufWriter, Write};
+use std::io::{BufWriter, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
 
 use serde::Serialize;
 
-use ifem_fluid::SolverOptions;
+use ifem_fluid::{SolverKind, SolverOptions};
 
 use crate::CoreError;
 use crate::cells::CellModel;
-use crate::coupling::{Breakdown, CellSpec, Counters, Integrator, ShearSimulation, StepReport};
+use crate::checkpoint::{self, Checkpoint, RunState};
+use crate::coupling::{Breakdown, CellSpec, Counters, Integrator, ShearSimulation, SimState, StepReport};
+use crate::output::fields::{cells_grid, fluid_grid};
+use crate::output::vtk::{PvdEntry, pvd_xml};
+use crate::output::{plot, prepare_dir, write_atomic};
 use crate::effects::{Effects, GRAVITY_UM_S2, Numbers};
 use crate::scene::{RangeName, Scene};
 
@@ -88,34 +93,117 @@ pub struct Run {
     pub parameter_set: String,
     /// Interaction description (log).
     pub interaction: Option<String>,
+    solver: SolverKind,
     out_dir: Option<PathBuf>,
     csv: Option<BufWriter<File>>,
-    mu_history: Vec<(f64, f64)>,
-    max_drift: f64,
-    last: Option<StepReport>,
+    state: RunState,
     started: Instant,
-    stepping_seconds: f64,
-    cell_volume: f64,
+    /// Step of the last checkpoint written.
+    checkpointed: Option<usize>,
 }
 
 fn io(path: &Path, e: std::io::Error) -> CoreError {
     CoreError::Io { path: path.display().to_string(), reason: e.to_string() }
 }
 
+/// The CSV header for `n_cells` cells.
+fn csv_header(n_cells: usize) -> String {
+    let mut header = "step,time_s,mu_eff_pa_s,adhesion_energy_aj,elastic_energy_aj".to_string();
+    for c in 0..n_cells {
+        header.push_str(&format!(",vol_rel_{c},x_{c}_um,y_{c}_um,z_{c}_um,ax_{c},ay_{c},az_{c},spin_z_{c}_per_s"));
+    }
+    header
+}
+
 impl Run {
-    /// Sets up `scene`; observables go to `out_dir/observables.csv` when `out_dir` is given.
+    /// Sets up `scene`; with `out_dir`, observables go to `out_dir/observables.csv`, ParaView
+    /// frames to `out_dir/fields/` with `fluid.pvd` and `cells.pvd`, checkpoints to
+    /// `out_dir/checkpoint.msgpack`, plots and `summary.json` at the end. The directory is
+    /// created and checked for writing before the (possibly long) set-up; a directory holding the
+    /// checkpoint of an unfinished run is refused (resume it, or remove the checkpoint).
     pub fn new(scene: Scene, out_dir: Option<PathBuf>, solver: &SolverOptions) -> Result<Self, CoreError> {
         scene.validate()?;
+        if let Some(dir) = &out_dir {
+            prepare_dir(dir)?;
+            if dir.join(checkpoint::FILE_NAME).exists() {
+                let unfinished = match Checkpoint::read(dir) {
+                    Ok(c) => (!c.finished()).then(|| format!("step {} of {}", c.sim.steps, c.total_steps)),
+                    Err(_) => Some("unreadable".into()),
+                };
+                if let Some(at) = unfinished {
+                    return Err(CoreError::Io {
+                        path: dir.display().to_string(),
+                        reason: format!(
+                            "holds the checkpoint of an unfinished run ({at}); resume it (shear-app --resume DIR), or start again (--overwrite, or remove {})",
+                            dir.join(checkpoint::FILE_NAME).display()
+                        ),
+                    });
+                }
+            }
+        }
+        let mut run = Self::set_up(scene, out_dir, solver)?;
+        if let Some(dir) = run.out_dir.clone() {
+            let path = dir.join("observables.csv");
+            let mut w = BufWriter::new(File::create(&path).map_err(|e| io(&path, e))?);
+            writeln!(w, "# {}", run.parameter_set).map_err(|e| io(&path, e))?;
+            writeln!(w, "{}", csv_header(run.sim.n_cells())).map_err(|e| io(&path, e))?;
+            run.csv = Some(w);
+            for stale in ["fluid.pvd", "cells.pvd"] {
+                let _ = std::fs::remove_file(dir.join(stale));
+            }
+        }
+        Ok(run)
+    }
+
+    /// Continues the run checkpointed in `dir` (its scene, its solver unless `solver` is given):
+    /// the state is restored, `observables.csv` is cut back to the checkpoint's rows and the
+    /// ParaView collections to its frames; the remaining steps then repeat what the interrupted
+    /// run would have done.
+    pub fn resume(dir: &Path, solver: Option<SolverKind>) -> Result<Self, CoreError> {
+        let ck = Checkpoint::read(dir)?;
+        prepare_dir(dir)?;
+        let kind = solver.unwrap_or(ck.solver);
+        let opts = SolverOptions { kind, ..Default::default() };
+        let mut run = Self::set_up(ck.scene.clone(), Some(dir.to_path_buf()), &opts)?;
+        if run.total_steps() != ck.total_steps {
+            return Err(CoreError::invalid(
+                "checkpoint.total_steps",
+                format!("{} steps recorded, the scene gives {}", ck.total_steps, run.total_steps()),
+            ));
+        }
+        run.sim.restore(&ck.sim)?;
+        let path = dir.join("observables.csv");
+        let file = std::fs::OpenOptions::new().write(true).open(&path).map_err(|e| io(&path, e))?;
+        let len = file.metadata().map_err(|e| io(&path, e))?.len();
+        if len < ck.run.csv_bytes {
+            return Err(CoreError::Io {
+                path: path.display().to_string(),
+                reason: format!(
+                    "holds {len} bytes, fewer than the {} recorded at the checkpoint: the observables were damaged",
+                    ck.run.csv_bytes
+                ),
+            });
+        }
+        file.set_len(ck.run.csv_bytes).map_err(|e| io(&path, e))?;
+        let mut w = BufWriter::new(file);
+        w.seek(SeekFrom::End(0)).map_err(|e| io(&path, e))?;
+        run.csv = Some(w);
+        run.state = ck.run;
+        run.checkpointed = Some(run.sim.steps);
+        run.write_collections()?;
+        Ok(run)
+    }
+
+    fn set_up(scene: Scene, out_dir: Option<PathBuf>, solver: &SolverOptions) -> Result<Self, CoreError> {
         let placements = scene.placements()?;
         let (effects, numbers) = Effects::resolve(&scene, placements.len())?;
         let morse = scene.morse()?;
         let interaction = morse.as_ref().map(|m| m.2.clone());
-        let mut cell_volume = 0.0;
         let cells = if placements.is_empty() {
             None
         } else {
             let model = Arc::new(CellModel::new(scene.membrane()?)?);
-            cell_volume = model.membrane.enclosed_volume();
+            let cell_volume = model.membrane.enclosed_volume();
             let buoyancy = if effects.gravity {
                 (scene.cells.density_g_cm3 - scene.flow.density_g_cm3) * 1e-9 * cell_volume * GRAVITY_UM_S2
             } else {
@@ -134,23 +222,6 @@ impl Run {
         let options = scene.step_options(effects.integrator);
         let sim = ShearSimulation::new(scene.shear_box(), cells, aggregation, options, solver)?;
         let parameter_set = parameter_set(&scene, &sim, effects.aggregation);
-        let csv = match &out_dir {
-            Some(dir) => {
-                std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
-                let path = dir.join("observables.csv");
-                let mut w = BufWriter::new(File::create(&path).map_err(|e| io(&path, e))?);
-                let mut header = "step,time_s,mu_eff_pa_s,adhesion_energy_aj,elastic_energy_aj".to_string();
-                for c in 0..sim.n_cells() {
-                    header.push_str(&format!(
-                        ",vol_rel_{c},x_{c}_um,y_{c}_um,z_{c}_um,ax_{c},ay_{c},az_{c},spin_z_{c}_per_s"
-                    ));
-                }
-                writeln!(w, "# {}", parameter_set).map_err(|e| io(&path, e))?;
-                writeln!(w, "{header}").map_err(|e| io(&path, e))?;
-                Some(w)
-            }
-            None => None,
-        };
         Ok(Self {
             scene,
             numbers,
@@ -158,14 +229,12 @@ impl Run {
             sim,
             parameter_set,
             interaction,
+            solver: solver.kind,
             out_dir,
-            csv,
-            mu_history: Vec::new(),
-            max_drift: 0.0,
-            last: None,
+            csv: None,
+            state: RunState::default(),
             started: Instant::now(),
-            stepping_seconds: 0.0,
-            cell_volume,
+            checkpointed: None,
         })
     }
 
@@ -179,71 +248,183 @@ impl Run {
         self.sim.steps >= self.total_steps()
     }
 
-    /// One step; writes the CSV row when due.
+    /// The output directory, if any.
+    pub fn out_dir(&self) -> Option<&Path> {
+        self.out_dir.as_deref()
+    }
+
+    /// One step; writes the CSV row, the ParaView frame and the checkpoint when due. When the
+    /// step fails (NaN, divergence, volume bound), the state before it is restored and written
+    /// (checkpoint and `fields/last_good_*.vtu`), and the error says where.
     pub fn step(&mut self) -> Result<&StepReport, CoreError> {
         let t0 = Instant::now();
-        let r = self.sim.step()?;
-        self.stepping_seconds += t0.elapsed().as_secs_f64();
-        self.mu_history.push((r.time, r.mu_eff));
+        let before = self.sim.state();
+        let r = match self.sim.step() {
+            Ok(r) => r,
+            Err(e) => return Err(self.stop_with_last_good(before, e)),
+        };
+        self.state.stepping_seconds += t0.elapsed().as_secs_f64();
+        self.state.mu_history.push((r.time, r.mu_eff));
+        self.state.adhesion_history.push((r.time, r.adhesion_energy));
         for v in &r.relative_volumes {
-            self.max_drift = self.max_drift.max((v - 1.0).abs());
+            self.state.max_drift = self.state.max_drift.max((v - 1.0).abs());
         }
-        let finished = self.finished();
-        let due = self.sim.steps % self.scene.output.every == 0 || finished;
-        if let (Some(w), true) = (self.csv.as_mut(), due) {
-            let mut line = format!(
-                "{},{:.9e},{:.12e},{:.9e},{:.9e}",
-                self.sim.steps, r.time, r.mu_eff, r.adhesion_energy, r.elastic_energy
-            );
-            for c in 0..r.relative_volumes.len() {
-                let (p, a) = (r.centers[c], r.axes[c]);
-                let spin = r.spins.get(c).map_or(0.0, |s| s[2]);
-                line.push_str(&format!(
-                    ",{:.12e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e}",
-                    r.relative_volumes[c], p[0], p[1], p[2], a[0], a[1], a[2], spin
-                ));
+        self.state.last = Some(r);
+        let (steps, finished) = (self.sim.steps, self.finished());
+        let out = self.scene.output.clone();
+        if steps % out.every == 0 || finished {
+            self.write_row()?;
+        }
+        if out.fields_every > 0 && (steps % out.fields_every == 0 || finished) {
+            self.write_fields(&format!("{steps:06}"), true)?;
+        }
+        if steps % out.checkpoint_every == 0 || finished {
+            self.write_checkpoint()?;
+        }
+        Ok(self.state.last.as_ref().expect("just set"))
+    }
+
+    fn stop_with_last_good(&mut self, before: SimState, e: CoreError) -> CoreError {
+        let (Some(dir), false) = (self.out_dir.clone(), matches!(e, CoreError::Io { .. })) else { return e };
+        if let Err(r) = self.sim.restore(&before) {
+            return CoreError::Diverged {
+                step: before.steps + 1,
+                time: self.sim.time,
+                cause: format!("{e}; the last good state could not be restored: {r}"),
+            };
+        }
+        let saved = self.write_checkpoint().and_then(|_| self.write_fields("last_good", false));
+        let note = match saved {
+            Ok(()) => format!(
+                "last good state (step {}, t = {:.6e} s) written to {} and {}",
+                before.steps,
+                before.time,
+                dir.join(checkpoint::FILE_NAME).display(),
+                dir.join("fields").join("{fluid,cells}_last_good.vtu").display()
+            ),
+            Err(w) => format!("writing the last good state failed too: {w}"),
+        };
+        match e {
+            CoreError::Diverged { step, time, cause } => {
+                CoreError::Diverged { step, time, cause: format!("{cause}; {note}") }
             }
-            let path = self.out_dir.clone().unwrap_or_default().join("observables.csv");
-            writeln!(w, "{line}").map_err(|e| io(&path, e))?;
-            if self.sim.steps % (50 * self.scene.output.every) == 0 || finished {
-                w.flush().map_err(|e| io(&path, e))?;
+            other => CoreError::Diverged {
+                step: before.steps + 1,
+                time: before.time + self.scene.time.dt_s,
+                cause: format!("{other}; {note}"),
+            },
+        }
+    }
+
+    fn write_row(&mut self) -> Result<(), CoreError> {
+        let (Some(w), Some(r)) = (self.csv.as_mut(), self.state.last.as_ref()) else { return Ok(()) };
+        let mut line = format!(
+            "{},{:.9e},{:.12e},{:.9e},{:.9e}",
+            self.sim.steps, r.time, r.mu_eff, r.adhesion_energy, r.elastic_energy
+        );
+        for c in 0..r.relative_volumes.len() {
+            let (p, a) = (r.centers[c], r.axes[c]);
+            let spin = r.spins.get(c).map_or(0.0, |s| s[2]);
+            line.push_str(&format!(
+                ",{:.12e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e}",
+                r.relative_volumes[c], p[0], p[1], p[2], a[0], a[1], a[2], spin
+            ));
+        }
+        let path = self.out_dir.clone().unwrap_or_default().join("observables.csv");
+        writeln!(w, "{line}").map_err(|e| io(&path, e))
+    }
+
+    /// Writes `fields/fluid_<tag>.vtu` and `fields/cells_<tag>.vtu`; `indexed` frames enter the
+    /// `.pvd` collections.
+    fn write_fields(&mut self, tag: &str, indexed: bool) -> Result<(), CoreError> {
+        let Some(dir) = self.out_dir.clone() else { return Ok(()) };
+        let fields = dir.join("fields");
+        std::fs::create_dir_all(&fields).map_err(|e| io(&fields, e))?;
+        let time = self.sim.time;
+        if let Some(g) = fluid_grid(&self.sim)? {
+            let name = format!("fluid_{tag}.vtu");
+            write_atomic(&fields.join(&name), g.to_xml()?.as_bytes())?;
+            if indexed {
+                push_frame(&mut self.state.fluid_frames, time, format!("fields/{name}"));
             }
         }
-        self.last = Some(r);
-        Ok(self.last.as_ref().expect("just set"))
+        if let Some(g) = cells_grid(&self.sim)? {
+            let name = format!("cells_{tag}.vtu");
+            write_atomic(&fields.join(&name), g.to_xml()?.as_bytes())?;
+            if indexed {
+                push_frame(&mut self.state.cell_frames, time, format!("fields/{name}"));
+            }
+        }
+        if indexed { self.write_collections() } else { Ok(()) }
+    }
+
+    fn write_collections(&self) -> Result<(), CoreError> {
+        let Some(dir) = &self.out_dir else { return Ok(()) };
+        for (name, frames) in [("fluid.pvd", &self.state.fluid_frames), ("cells.pvd", &self.state.cell_frames)] {
+            if !frames.is_empty() {
+                write_atomic(&dir.join(name), pvd_xml(frames).as_bytes())?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Flushes the CSV to disk and writes the checkpoint of the current state.
+    pub fn write_checkpoint(&mut self) -> Result<(), CoreError> {
+        let Some(dir) = self.out_dir.clone() else { return Ok(()) };
+        if let Some(w) = self.csv.as_mut() {
+            let path = dir.join("observables.csv");
+            w.flush().map_err(|e| io(&path, e))?;
+            w.get_ref().sync_data().map_err(|e| io(&path, e))?;
+            self.state.csv_bytes = w.get_ref().metadata().map_err(|e| io(&path, e))?.len();
+        }
+        let ck = Checkpoint {
+            magic: checkpoint::MAGIC.into(),
+            format_version: checkpoint::FORMAT_VERSION,
+            writer: format!("ifem-core {}", env!("CARGO_PKG_VERSION")),
+            scene: self.scene.clone(),
+            solver: self.solver,
+            total_steps: self.total_steps(),
+            sim: self.sim.state(),
+            run: self.state.clone(),
+        };
+        ck.write(&dir)?;
+        self.checkpointed = Some(self.sim.steps);
+        Ok(())
     }
 
     /// The summary so far.
     pub fn summary(&self) -> Summary {
         let from = self.scene.time.average_from_s;
-        let window: Vec<f64> =
-            self.mu_history.iter().filter(|(t, _)| *t >= from - 1e-12).map(|(_, m)| *m).collect();
+        let history = &self.state.mu_history;
+        let window: Vec<f64> = history.iter().filter(|(t, _)| *t >= from - 1e-12).map(|(_, m)| *m).collect();
         let mu = if window.is_empty() {
-            self.mu_history.last().map_or(f64::NAN, |m| m.1)
+            history.last().map_or(f64::NAN, |m| m.1)
         } else {
             window.iter().sum::<f64>() / window.len() as f64
         };
         let box_volume: f64 = self.scene.domain.size_um.iter().product();
+        let cell_volume = self.sim.cells.as_ref().map_or(0.0, |c| c.model.membrane.enclosed_volume());
         let steps = self.sim.steps;
+        let last = self.state.last.as_ref();
         Summary {
             title: self.scene.title.clone(),
             parameter_set: self.parameter_set.clone(),
             mu_eff_pa_s: mu,
             mu_plasma_pa_s: self.scene.flow.viscosity_pa_s,
             mu_relative: mu / self.scene.flow.viscosity_pa_s,
-            adhesion_energy_final: self.last.as_ref().map_or(0.0, |r| r.adhesion_energy),
-            max_volume_drift: self.max_drift,
+            adhesion_energy_final: last.map_or(0.0, |r| r.adhesion_energy),
+            max_volume_drift: self.state.max_drift,
             steps,
-            seconds_per_step: if steps > 0 { self.stepping_seconds / steps as f64 } else { 0.0 },
+            seconds_per_step: if steps > 0 { self.state.stepping_seconds / steps as f64 } else { 0.0 },
             time_s: self.sim.time,
             cells: self.sim.n_cells(),
-            haematocrit: self.sim.n_cells() as f64 * self.cell_volume / box_volume,
+            haematocrit: self.sim.n_cells() as f64 * cell_volume / box_volume,
             mesh_nodes: self.sim.flow.disc.mesh.n_nodes(),
             shear_rate_per_s: self.scene.flow.shear_rate_per_s,
             dt_s: self.scene.time.dt_s,
             integrator: self.effects.integrator,
-            stiffening: self.last.as_ref().map_or(self.sim.options.stiffening, |r| r.stiffening),
-            stability_number: self.last.as_ref().and_then(|r| r.stability_number),
+            stiffening: last.map_or(self.sim.options.stiffening, |r| r.stiffening),
+            stability_number: last.and_then(|r| r.stability_number),
             numbers: self.numbers,
             effects: self.effects.reasons.clone(),
             counters: self.sim.counters,
@@ -256,21 +437,43 @@ impl Run {
         self.started.elapsed().as_secs_f64()
     }
 
-    /// Flushes the CSV and writes `summary.json` next to it.
+    /// Finishes the outputs: the last checkpoint (if the last step did not write one), the plots
+    /// `mu_eff.png` and `adhesion_energy.png`, and `summary.json`.
     pub fn finish(&mut self) -> Result<Summary, CoreError> {
         let s = self.summary();
-        if let Some(dir) = &self.out_dir {
-            let csv_path = dir.join("observables.csv");
-            if let Some(w) = self.csv.as_mut() {
-                w.flush().map_err(|e| io(&csv_path, e))?;
+        if let Some(dir) = self.out_dir.clone() {
+            if self.checkpointed != Some(self.sim.steps) {
+                self.write_checkpoint()?;
+            }
+            if !self.state.mu_history.is_empty() {
+                plot::line_plot(
+                    &dir.join("mu_eff.png"),
+                    &format!("effective viscosity (eq. 20): {}", self.scene.title),
+                    "t (s)",
+                    "µ_eff (Pa·s)",
+                    &self.state.mu_history,
+                )?;
+                plot::line_plot(
+                    &dir.join("adhesion_energy.png"),
+                    &format!("adhesion energy: {}", self.scene.title),
+                    "t (s)",
+                    "E_ad (aJ)",
+                    &self.state.adhesion_history,
+                )?;
             }
             let path = dir.join("summary.json");
             let text =
                 serde_json::to_string_pretty(&s).map_err(|e| CoreError::invalid("summary", e.to_string()))?;
-            std::fs::write(&path, text).map_err(|e| io(&path, e))?;
+            write_atomic(&path, text.as_bytes())?;
         }
         Ok(s)
     }
+}
+
+/// Adds a frame, replacing any frame at or after `time` (a resumed run redoes them).
+fn push_frame(frames: &mut Vec<PvdEntry>, time: f64, file: String) {
+    frames.retain(|f| f.time < time - 1e-12);
+    frames.push(PvdEntry { time, file });
 }
 
 /// Describes the parameter set: aggregation printed or coarse-grained, stiffness, and where the

@@ -114,6 +114,14 @@ pub struct Time {
     pub max_substeps: usize,
     /// Steps between stability measurements. Default 50.
     pub stability_check_every: usize,
+    /// Initial factor α of the semi-implicit stiffness κ_e = α Δt G ψ_e (dimensionless).
+    /// Default 1; raised automatically when the measured stability number exceeds 1.
+    pub stiffening: f64,
+    /// Raise α when the stability number exceeds 1. Default true; `false` keeps α fixed (for
+    /// studying the stability bound: λ > 2 diverges).
+    pub adapt_stiffening: bool,
+    /// Largest allowed |V/V₀ − 1| of any cell before the run stops as diverged. Default 0.05.
+    pub max_volume_drift: f64,
 }
 
 impl Default for Time {
@@ -125,6 +133,9 @@ impl Default for Time {
             integrator: IntegratorChoice::Auto,
             max_substeps: 1000,
             stability_check_every: 50,
+            stiffening: 1.0,
+            adapt_stiffening: true,
+            max_volume_drift: 0.05,
         }
     }
 }
@@ -311,13 +322,23 @@ pub struct Output {
     pub dir: String,
     /// Observables row every this many steps. Default 1.
     pub every: usize,
+    /// ParaView fields (`fields/*.vtu`, `fluid.pvd`, `cells.pvd`) every this many steps and at
+    /// the end; 0 = none. Default 10.
+    pub fields_every: usize,
+    /// Checkpoint (`checkpoint.msgpack`) every this many steps and at the end. Default 10.
+    pub checkpoint_every: usize,
 }
 
 impl Default for Output {
     fn default() -> Self {
-        Self { dir: "out/shear".into(), every: 1 }
+        Self { dir: "out/shear".into(), every: 1, fields_every: 10, checkpoint_every: 10 }
     }
 }
+
+/// Largest accepted counts (a typo must not exhaust memory before an error).
+const MAX_ELEMENTS: usize = 20_000_000;
+const MAX_CELLS: usize = 10_000;
+const MAX_PARTICLES: usize = 100_000;
 
 fn positive(field: &str, v: f64, unit: &str) -> Result<f64, CoreError> {
     if v > 0.0 && v.is_finite() {
@@ -343,6 +364,13 @@ impl Scene {
         }
         if let Some(i) = self.domain.elements.iter().position(|&n| n == 0) {
             return Err(CoreError::invalid(&format!("domain.elements[{i}]"), "need at least one element"));
+        }
+        let total = self.domain.elements.iter().try_fold(1usize, |a, &n| a.checked_mul(n));
+        if total.is_none_or(|t| t > MAX_ELEMENTS) {
+            return Err(CoreError::invalid(
+                "domain.elements",
+                format!("{:?} is more than {MAX_ELEMENTS} elements", self.domain.elements),
+            ));
         }
         if !(self.domain.band_ratio >= 1.0 && self.domain.band_ratio.is_finite()) {
             return Err(CoreError::invalid(
@@ -379,12 +407,20 @@ impl Scene {
         positive("cells.radius_um", self.cells.radius_um, "µm")?;
         positive("cells.thickness_um", self.cells.thickness_um, "µm")?;
         positive("cells.density_g_cm3", self.cells.density_g_cm3, "g/cm³")?;
-        if self.cells.nodes < 40 {
+        if !(40..=MAX_PARTICLES).contains(&self.cells.nodes) {
             return Err(CoreError::invalid(
                 "cells.nodes",
-                format!("need at least 40 particles, got {}", self.cells.nodes),
+                format!("need 40 to {MAX_PARTICLES} particles per cell, got {}", self.cells.nodes),
             ));
         }
+        let n_cells = self.cells.place.len().saturating_add(
+            self.cells.rouleau.iter().fold(0usize, |a, r| a.saturating_add(r.count)),
+        );
+        if n_cells > MAX_CELLS {
+            return Err(CoreError::invalid("cells", format!("{n_cells} cells is more than {MAX_CELLS}")));
+        }
+        positive("time.stiffening", self.time.stiffening, "dimensionless")?;
+        positive("time.max_volume_drift", self.time.max_volume_drift, "dimensionless")?;
         for (k, v) in [("cells.c1_pa", self.cells.c1_pa), ("cells.c2_pa", self.cells.c2_pa)] {
             if let Some(v) = v {
                 if !(v >= 0.0 && v.is_finite()) {
@@ -415,6 +451,9 @@ impl Scene {
         }
         if self.output.every == 0 {
             return Err(CoreError::invalid("output.every", "must be at least 1"));
+        }
+        if self.output.checkpoint_every == 0 {
+            return Err(CoreError::invalid("output.checkpoint_every", "must be at least 1"));
         }
         if self.output.dir.trim().is_empty() {
             return Err(CoreError::invalid("output.dir", "must not be empty"));
@@ -531,6 +570,9 @@ impl Scene {
             integrator,
             max_substeps: self.time.max_substeps,
             stability_check_every: self.time.stability_check_every,
+            stiffening: self.time.stiffening,
+            adapt_stiffening: self.time.adapt_stiffening,
+            max_volume_drift: self.time.max_volume_drift,
             ..Default::default()
         }
     }

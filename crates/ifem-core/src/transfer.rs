@@ -40,6 +40,27 @@ pub struct FluidCloud {
     n_masters: usize,
 }
 
+/// Support factor of the transfer: a node's support is this times its element extent.
+pub const SUPPORT_FACTOR: f64 = 1.6;
+
+/// The largest extent, per axis, of the elements around each node (µm).
+pub fn node_extents(mesh: &Mesh) -> Vec<Vector3<f64>> {
+    let mut extent = vec![Vector3::<f64>::zeros(); mesh.n_nodes()];
+    for conn in mesh.elements() {
+        let mut lo = Vector3::repeat(f64::INFINITY);
+        let mut hi = Vector3::repeat(f64::NEG_INFINITY);
+        for &n in conn {
+            let p = Vector3::from(mesh.nodes[n]);
+            lo = lo.inf(&p);
+            hi = hi.sup(&p);
+        }
+        for &n in conn {
+            extent[n] = extent[n].sup(&(hi - lo));
+        }
+    }
+    extent
+}
+
 impl FluidCloud {
     /// Builds the cloud of `mesh`'s nodes; `master[n]` is node `n`'s periodic master (identity
     /// without periodicity). Supports are `factor` times the largest extent, per axis, of the
@@ -59,19 +80,7 @@ impl FluidCloud {
         if !(factor.is_finite() && factor >= 1.5) {
             return Err(CoreError::invalid("support_factor", format!("must be ≥ 1.5, got {factor}")));
         }
-        let mut extent = vec![Vector3::<f64>::zeros(); mesh.n_nodes()];
-        for conn in mesh.elements() {
-            let mut lo = Vector3::repeat(f64::INFINITY);
-            let mut hi = Vector3::repeat(f64::NEG_INFINITY);
-            for &n in conn {
-                let p = Vector3::from(mesh.nodes[n]);
-                lo = lo.inf(&p);
-                hi = hi.sup(&p);
-            }
-            for &n in conn {
-                extent[n] = extent[n].sup(&(hi - lo));
-            }
-        }
+        let extent = node_extents(mesh);
         let mut points: Vec<Point3<f64>> = mesh.nodes.iter().map(|x| Point3::from(*x)).collect();
         let mut radius: Vec<Vector3<f64>> = extent.iter().map(|e| e * factor).collect();
         let mut owner: Vec<usize> = master.to_vec();

@@ -153,6 +153,23 @@ pub struct StokesFlow {
 }
 
 impl StokesFlow {
+
+    /// Initial guess of the next iterative solve (the last solution's free unknowns).
+    pub fn warm_start(&self) -> &[f64] {
+        &self.warm
+    }
+
+    /// Sets the initial guess of the next iterative solve (e.g. from a checkpoint).
+    pub fn set_warm_start(&mut self, x: &[f64]) -> Result<(), FluidError> {
+        if x.len() != self.warm.len() || x.iter().any(|v| !v.is_finite()) {
+            return Err(FluidError::InvalidParameter {
+                field: "warm_start".into(),
+                reason: format!("need {} finite values, got {}", self.warm.len(), x.len()),
+            });
+        }
+        self.warm.copy_from_slice(x);
+        Ok(())
+    }
     /// Sets up steady Stokes (`dt = None`) or unsteady Stokes with step `dt` (s).
     pub fn new(
         mesh: Mesh,
