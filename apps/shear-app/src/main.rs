@@ -13,10 +13,10 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use clap::Parser;
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use ifem_core::run::Run;
 use ifem_core::scene::Scene;
 use ifem_fluid::{SolverKind, SolverOptions};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 /// The embedded default scene.
 const DEFAULT_SCENE: &str = include_str!("../scenes/default.toml");
@@ -181,14 +181,21 @@ fn run(args: &Args, progress: &Progress) -> Result<()> {
     let mut run = match &args.resume {
         Some(dir) => {
             let solver = (args.solver != SolverKind::Auto).then_some(args.solver);
-            let run = Run::resume(dir, solver).with_context(|| format!("resuming the run in {}", dir.display()))?;
-            progress.log(format!("resumed at step {} of {} (t = {:.4} s)", run.sim.steps, run.total_steps(), run.sim.time));
+            let run =
+                Run::resume(dir, solver).with_context(|| format!("resuming the run in {}", dir.display()))?;
+            progress.log(format!(
+                "resumed at step {} of {} (t = {:.4} s)",
+                run.sim.steps,
+                run.total_steps(),
+                run.sim.time
+            ));
             run
         }
         None => {
             let scene = scene(args)?;
             let out = args.out.clone().unwrap_or_else(|| PathBuf::from(&scene.output.dir));
-            progress.log(format!("scene: {}", if scene.title.is_empty() { "(untitled)" } else { &scene.title }));
+            progress
+                .log(format!("scene: {}", if scene.title.is_empty() { "(untitled)" } else { &scene.title }));
             if args.overwrite {
                 let ck = out.join(ifem_core::checkpoint::FILE_NAME);
                 if ck.exists() {

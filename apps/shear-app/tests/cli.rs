@@ -1,5 +1,6 @@
 //! The shear-app binary: plasma only gives µ_eff = µ; the embedded default rouleau finishes with
-//! µ_eff above the plasma viscosity and a volume drift below 0.5 %; every shipped scene parses
+//! µ_eff above the plasma viscosity and a volume drift below 0.5 %, and leaves ParaView frames
+//! that read back, a checkpoint and two plots; every shipped scene parses
 //! and places its cells validly; bad options and bad scenes fail with a message naming them,
 //! without a panic.
 
@@ -71,6 +72,25 @@ fn default_rouleau_is_more_viscous_than_plasma_and_keeps_its_volume() {
     assert!(rows[0].starts_with("step,time_s,mu_eff_pa_s,adhesion_energy_aj"), "{}", rows[0]);
     assert_eq!(rows.len(), 81, "header + one row per step");
     assert!(out_dir.join("summary.json").exists());
+    // ParaView: both collections list frames every 10 steps, each a readable .vtu of the right size
+    for (pvd, points) in [("fluid.pvd", v["mesh_nodes"].as_u64().unwrap() as usize), ("cells.pvd", 2 * 872)] {
+        let text = std::fs::read_to_string(out_dir.join(pvd)).unwrap();
+        let doc = roxmltree::Document::parse(&text).unwrap_or_else(|e| panic!("{pvd}: {e}"));
+        let files: Vec<&str> = doc.descendants().filter_map(|n| n.attribute("file")).collect();
+        assert_eq!(files.len(), 8, "{pvd}: frames at steps 10, 20, ..., 80");
+        for f in files {
+            let g = ifem_core::output::vtk::read_vtu(&std::fs::read_to_string(out_dir.join(f)).unwrap())
+                .unwrap_or_else(|e| panic!("{f}: {e}"));
+            assert_eq!(g.points.len(), points, "{f}");
+        }
+    }
+    // the final checkpoint and the two plots
+    let ck = ifem_core::checkpoint::Checkpoint::read(&out_dir).unwrap();
+    assert!(ck.finished() && ck.sim.steps == 80);
+    for png in ["mu_eff.png", "adhesion_energy.png"] {
+        let bytes = std::fs::read(out_dir.join(png)).unwrap();
+        assert!(bytes.starts_with(b"\x89PNG\r\n\x1a\n") && bytes.len() > 10_000, "{png}");
+    }
     let _ = std::fs::remove_dir_all(&out_dir);
 }
 

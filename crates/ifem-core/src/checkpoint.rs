@@ -87,7 +87,8 @@ impl Checkpoint {
     /// Reads `dir/checkpoint.msgpack`, checking the magic and the format version.
     pub fn read(dir: &Path) -> Result<Self, CoreError> {
         let path = dir.join(FILE_NAME);
-        let bytes = std::fs::read(&path).map_err(|e| io_error(&path, format!("cannot read the checkpoint: {e}")))?;
+        let bytes =
+            std::fs::read(&path).map_err(|e| io_error(&path, format!("cannot read the checkpoint: {e}")))?;
         // the header first, so a file of another version is named as such, not as corrupt
         #[derive(Deserialize)]
         struct Header {

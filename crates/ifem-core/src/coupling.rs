@@ -921,7 +921,10 @@ impl ShearSimulation {
                     ));
                 }
                 if x.iter().flatten().any(|v| !v.is_finite()) {
-                    return Err(CoreError::invalid(&format!("checkpoint.positions[{c}]"), "non-finite position"));
+                    return Err(CoreError::invalid(
+                        &format!("checkpoint.positions[{c}]"),
+                        "non-finite position",
+                    ));
                 }
             }
             for (dst, src) in cells.positions.iter_mut().zip(&s.positions) {
@@ -1097,10 +1100,11 @@ pub fn check_resolution(
     let extent = node_extents(mesh);
     let image = |d: f64, l: f64| d - l * (d / l).round();
     for (c, x) in cells.iter().enumerate() {
-        let (lo, hi) = x.iter().fold(
-            (Vector3::repeat(f64::INFINITY), Vector3::repeat(f64::NEG_INFINITY)),
-            |(lo, hi), p| (lo.inf(&p.coords), hi.sup(&p.coords)),
-        );
+        let (lo, hi) = x
+            .iter()
+            .fold((Vector3::repeat(f64::INFINITY), Vector3::repeat(f64::NEG_INFINITY)), |(lo, hi), p| {
+                (lo.inf(&p.coords), hi.sup(&p.coords))
+            });
         let (mid, half) = ((lo + hi) * 0.5, (hi - lo) * 0.5);
         let mut support = Vector3::<f64>::zeros();
         for (n, p) in mesh.nodes.iter().enumerate() {

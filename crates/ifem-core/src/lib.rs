@@ -38,8 +38,8 @@
 #![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod cells;
-pub mod coupling;
 pub mod checkpoint;
+pub mod coupling;
 pub mod effects;
 pub mod output;
 pub mod run;

@@ -21,10 +21,10 @@ use crate::CoreError;
 use crate::cells::CellModel;
 use crate::checkpoint::{self, Checkpoint, RunState};
 use crate::coupling::{Breakdown, CellSpec, Counters, Integrator, ShearSimulation, SimState, StepReport};
+use crate::effects::{Effects, GRAVITY_UM_S2, Numbers};
 use crate::output::fields::{cells_grid, fluid_grid};
 use crate::output::vtk::{PvdEntry, pvd_xml};
 use crate::output::{plot, prepare_dir, write_atomic};
-use crate::effects::{Effects, GRAVITY_UM_S2, Numbers};
 use crate::scene::{RangeName, Scene};
 
 /// Fluid nodes of the paper's Table 1 mesh.
@@ -110,7 +110,9 @@ fn io(path: &Path, e: std::io::Error) -> CoreError {
 fn csv_header(n_cells: usize) -> String {
     let mut header = "step,time_s,mu_eff_pa_s,adhesion_energy_aj,elastic_energy_aj".to_string();
     for c in 0..n_cells {
-        header.push_str(&format!(",vol_rel_{c},x_{c}_um,y_{c}_um,z_{c}_um,ax_{c},ay_{c},az_{c},spin_z_{c}_per_s"));
+        header.push_str(&format!(
+            ",vol_rel_{c},x_{c}_um,y_{c}_um,z_{c}_um,ax_{c},ay_{c},az_{c},spin_z_{c}_per_s"
+        ));
     }
     header
 }
@@ -360,7 +362,9 @@ impl Run {
 
     fn write_collections(&self) -> Result<(), CoreError> {
         let Some(dir) = &self.out_dir else { return Ok(()) };
-        for (name, frames) in [("fluid.pvd", &self.state.fluid_frames), ("cells.pvd", &self.state.cell_frames)] {
+        for (name, frames) in
+            [("fluid.pvd", &self.state.fluid_frames), ("cells.pvd", &self.state.cell_frames)]
+        {
             if !frames.is_empty() {
                 write_atomic(&dir.join(name), pvd_xml(frames).as_bytes())?;
             }

@@ -413,9 +413,11 @@ impl Scene {
                 format!("need 40 to {MAX_PARTICLES} particles per cell, got {}", self.cells.nodes),
             ));
         }
-        let n_cells = self.cells.place.len().saturating_add(
-            self.cells.rouleau.iter().fold(0usize, |a, r| a.saturating_add(r.count)),
-        );
+        let n_cells = self
+            .cells
+            .place
+            .len()
+            .saturating_add(self.cells.rouleau.iter().fold(0usize, |a, r| a.saturating_add(r.count)));
         if n_cells > MAX_CELLS {
             return Err(CoreError::invalid("cells", format!("{n_cells} cells is more than {MAX_CELLS}")));
         }

@@ -139,3 +139,74 @@ fn effects_auto_and_lists() {
     let (e, _) = Effects::resolve(&s, 2).unwrap();
     assert!(!e.elasticity && !e.aggregation);
 }
+
+/// A stable-Rust companion of the cargo-fuzz target (`fuzz/`): shipped scenes with lines removed,
+/// values replaced by hostile ones and bytes inserted give a scene or a named error, never a
+/// panic, through everything a run does before its set-up.
+mod mutated_scenes {
+    use super::*;
+    use proptest::prelude::*;
+
+    const SCENES: [&str; 3] = [
+        include_str!("../../../apps/shear-app/scenes/default.toml"),
+        include_str!("../../../apps/shear-app/scenes/ten-cells-0.5.toml"),
+        include_str!("../../../apps/shear-app/scenes/adhered-cell-3.0.toml"),
+    ];
+    const HOSTILE: [&str; 12] = [
+        "0",
+        "-1",
+        "1e308",
+        "nan",
+        "inf",
+        "-inf",
+        "\"x\"",
+        "[]",
+        "99999999999999999",
+        "1e-308",
+        "[0, 0]",
+        "{}",
+    ];
+
+    fn mutate(text: &str, ops: &[(u8, usize, usize)]) -> String {
+        let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+        for &(op, a, b) in ops {
+            if lines.is_empty() {
+                break;
+            }
+            let i = a % lines.len();
+            match op % 3 {
+                0 => {
+                    lines.remove(i);
+                }
+                1 => {
+                    if let Some(eq) = lines[i].find('=') {
+                        lines[i] = format!("{}= {}", &lines[i][..eq], HOSTILE[b % HOSTILE.len()]);
+                    }
+                }
+                _ => {
+                    let line = &mut lines[i];
+                    let at =
+                        (b % (line.len() + 1)..=line.len()).find(|&k| line.is_char_boundary(k)).unwrap_or(0);
+                    line.insert(at, ['[', ']', '"', '=', ',', '\n', '#', '.'][b % 8]);
+                }
+            }
+        }
+        lines.join("\n")
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
+        #[test]
+        fn never_panic(which in 0usize..3, ops in proptest::collection::vec((0u8..3, 0usize..200, 0usize..1000), 1..6)) {
+            let text = mutate(SCENES[which], &ops);
+            if let Ok(scene) = Scene::from_toml(&text) {
+                let _ = scene.validate();
+                if let Ok(p) = scene.placements() {
+                    let _ = Effects::resolve(&scene, p.len());
+                }
+                let _ = scene.morse();
+                let _ = scene.membrane();
+            }
+        }
+    }
+}

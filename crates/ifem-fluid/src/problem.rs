@@ -153,7 +153,6 @@ pub struct StokesFlow {
 }
 
 impl StokesFlow {
-
     /// Initial guess of the next iterative solve (the last solution's free unknowns).
     pub fn warm_start(&self) -> &[f64] {
         &self.warm

@@ -42,7 +42,8 @@ pub fn cells_grid(sim: &ShearSimulation) -> Result<Option<UnstructuredGrid>, Cor
     for (c, x) in cells.positions.iter().enumerate() {
         let s = model.surface_positions(x);
         let centre = model.center(x);
-        let shift = Vector3::new(-lx * (centre.x / lx).floor(), 0.0, -lz * ((centre.z + 0.5 * lz) / lz).floor());
+        let shift =
+            Vector3::new(-lx * (centre.x / lx).floor(), 0.0, -lz * ((centre.z + 0.5 * lz) / lz).floor());
         let base = points.len();
         for (j, p) in s.iter().enumerate() {
             let q = p + shift;

@@ -39,7 +39,8 @@ pub fn line_plot(
     points: &[(f64, f64)],
 ) -> Result<(), CoreError> {
     register_font()?;
-    let finite: Vec<(f64, f64)> = points.iter().copied().filter(|(x, y)| x.is_finite() && y.is_finite()).collect();
+    let finite: Vec<(f64, f64)> =
+        points.iter().copied().filter(|(x, y)| x.is_finite() && y.is_finite()).collect();
     if finite.is_empty() {
         return Err(CoreError::invalid("plot", format!("{title}: no finite points to plot")));
     }

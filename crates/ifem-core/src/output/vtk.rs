@@ -197,7 +197,13 @@ fn write_array(s: &mut String, a: &DataArray) {
                     if x.is_finite() {
                         let _ = write!(s, "{x:?}");
                     } else {
-                        s.push_str(if x.is_nan() { "nan" } else if *x > 0.0 { "inf" } else { "-inf" });
+                        s.push_str(if x.is_nan() {
+                            "nan"
+                        } else if *x > 0.0 {
+                            "inf"
+                        } else {
+                            "-inf"
+                        });
                     }
                 }
                 s.push('\n');
@@ -238,7 +244,12 @@ pub fn pvd_xml(entries: &[PvdEntry]) -> String {
         "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"1.0\" byte_order=\"LittleEndian\">\n<Collection>\n",
     );
     for e in entries {
-        let _ = writeln!(s, "<DataSet timestep=\"{:?}\" group=\"\" part=\"0\" file=\"{}\"/>", e.time, escape(&e.file));
+        let _ = writeln!(
+            s,
+            "<DataSet timestep=\"{:?}\" group=\"\" part=\"0\" file=\"{}\"/>",
+            e.time,
+            escape(&e.file)
+        );
     }
     s.push_str("</Collection>\n</VTKFile>\n");
     s
@@ -254,10 +265,8 @@ pub fn read_vtu(text: &str) -> Result<UnstructuredGrid, CoreError> {
     if root.tag_name().name() != "VTKFile" || root.attribute("type") != Some("UnstructuredGrid") {
         return Err(bad("not a VTKFile of type UnstructuredGrid".into()));
     }
-    let piece = root
-        .descendants()
-        .find(|n| n.has_tag_name("Piece"))
-        .ok_or_else(|| bad("no <Piece>".into()))?;
+    let piece =
+        root.descendants().find(|n| n.has_tag_name("Piece")).ok_or_else(|| bad("no <Piece>".into()))?;
     let count = |name: &str| -> Result<usize, CoreError> {
         piece
             .attribute(name)
@@ -270,12 +279,15 @@ pub fn read_vtu(text: &str) -> Result<UnstructuredGrid, CoreError> {
         if node.attribute("format") != Some("ascii") {
             return Err(bad(format!("array {name}: only ascii arrays are read")));
         }
-        let components: usize = node.attribute("NumberOfComponents").and_then(|v| v.parse().ok()).unwrap_or(1);
+        let components: usize =
+            node.attribute("NumberOfComponents").and_then(|v| v.parse().ok()).unwrap_or(1);
         let body = node.text().unwrap_or("");
         let values = match node.attribute("type") {
             Some("Float64") | Some("Float32") => Values::F64(
                 body.split_ascii_whitespace()
-                    .map(|t| t.parse::<f64>().map_err(|_| bad(format!("array {name}: `{t}` is not a number"))))
+                    .map(|t| {
+                        t.parse::<f64>().map_err(|_| bad(format!("array {name}: `{t}` is not a number")))
+                    })
                     .collect::<Result<_, _>>()?,
             ),
             Some(_) => Values::I32(
@@ -309,8 +321,10 @@ pub fn read_vtu(text: &str) -> Result<UnstructuredGrid, CoreError> {
     let find = |name: &str| {
         cells.iter().find(|a| a.name == name).ok_or_else(|| bad(format!("<Cells> lacks the {name} array")))
     };
-    let (connectivity, offsets, types) = (ints(find("connectivity")?), ints(find("offsets")?), ints(find("types")?));
-    if offsets.len() != nc || types.len() != nc || offsets.last().copied().unwrap_or(0) != connectivity.len() {
+    let (connectivity, offsets, types) =
+        (ints(find("connectivity")?), ints(find("offsets")?), ints(find("types")?));
+    if offsets.len() != nc || types.len() != nc || offsets.last().copied().unwrap_or(0) != connectivity.len()
+    {
         return Err(bad(format!(
             "{} offsets, {} types and {} connectivity entries for {nc} cells",
             offsets.len(),
