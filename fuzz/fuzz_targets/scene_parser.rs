@@ -3,7 +3,7 @@
 //! decision (everything a run does before its set-up).
 //!
 //! ```text
-//! cargo +nightly fuzz run scene_parser -- -max_total_time=60
+//! cd fuzz && cargo +nightly fuzz run scene_parser corpus/scene_parser seeds -- -max_total_time=60
 //! ```
 #![no_main]
 

@@ -151,7 +151,18 @@ impl Progress {
         }
     }
 
+    /// A spinner while the run is set up (meshes, cell model, the first factorization).
+    fn setting_up(&self) {
+        let style =
+            ProgressStyle::with_template("{spinner} [{elapsed_precise}] {msg}").expect("valid template");
+        self.bar.set_style(style);
+        self.bar.set_message("setting up (mesh, cells, factorization of the fluid operator)");
+        self.bar.enable_steady_tick(std::time::Duration::from_millis(250));
+    }
+
     fn start(&self, done: usize, total: usize) {
+        self.bar.disable_steady_tick();
+        self.bar.set_message("");
         self.bar.set_length(total as u64);
         self.bar.set_position(done as u64);
         self.bar.reset_eta();
@@ -178,6 +189,7 @@ fn main() -> ExitCode {
 
 fn run(args: &Args, progress: &Progress) -> Result<()> {
     let t0 = Instant::now();
+    progress.setting_up();
     let mut run = match &args.resume {
         Some(dir) => {
             let solver = (args.solver != SolverKind::Auto).then_some(args.solver);
@@ -234,8 +246,8 @@ fn run(args: &Args, progress: &Progress) -> Result<()> {
         let (time, mu, ead) = (r.time, r.mu_eff, r.adhesion_energy);
         let drift = r.relative_volumes.iter().map(|v| (v - 1.0).abs()).fold(0.0, f64::max);
         let k = run.sim.steps;
-        progress.bar.set_position(k as u64);
         progress.bar.set_message(format!("t = {time:.4} s, µ_eff = {mu:.4e} Pa·s, E_ad = {ead:.3e} aJ"));
+        progress.bar.set_position(k as u64);
         if progress.bar.is_hidden() && (k % every == 0 || k == total) {
             let per = run.elapsed() / (k - first) as f64;
             progress.log(format!(
