@@ -1,6 +1,6 @@
 //! Cost of the coupled IFEM step (issue 4, benches/RESULTS.md "Coupled step"): runs N steps of a
 //! scene and prints, per step and on average, the wall-clock seconds with the breakdown of
-//! `ShearSimulation::breakdown` (fluid = implicit-term assembly + refactorization + solves,
+//! `Simulation::breakdown` (fluid = implicit-term assembly + refactorization + solves,
 //! transfer, solid, aggregation, stability), the work counters (Stokes solves, factorizations)
 //! and the peak RSS.
 //!
@@ -219,7 +219,7 @@ fn main() {
     }
     println!("parameter set: {}", run.parameter_set);
     println!(
-        "{:>10} | {:>10} | per-part seconds (ShearSimulation::breakdown) | counts per step | RSS now / peak",
+        "{:>10} | {:>10} | per-part seconds (Simulation::breakdown) | counts per step | RSS now / peak",
         "step", "wall"
     );
 

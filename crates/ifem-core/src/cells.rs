@@ -175,46 +175,64 @@ pub fn check_placements(
     half_height: f64,
     periods: [f64; 2],
 ) -> Result<(), CoreError> {
+    let wall = |v: &Point3<f64>| {
+        (v.y.abs() >= half_height).then(|| {
+            format!("crosses a wall: surface point at y = {:.3} µm, walls at ±{half_height} µm", v.y)
+        })
+    };
+    check_cells_fit(model, placements, &wall, [Some(periods[0]), None, Some(periods[1])])
+}
+
+/// Checks placements before a run in any domain: no surface vertex of a cell may be
+/// `forbidden` (the reason is returned: a wall crossed, an inlet too close), and no two cells may
+/// overlap (a surface vertex of one inside the other), periodic images along `periods` included.
+pub fn check_cells_fit(
+    model: &CellModel,
+    placements: &[Placement],
+    forbidden: &(dyn Fn(&Point3<f64>) -> Option<String> + Sync),
+    periods: [Option<f64>; 3],
+) -> Result<(), CoreError> {
     let shape = &model.membrane.params.shape;
     let surfaces: Vec<Vec<Point3<f64>>> = placements
         .par_iter()
         .map(|p| model.membrane.surface.vertices.iter().map(|v| p.center + p.rotation * v.coords).collect())
         .collect();
     for (c, s) in surfaces.iter().enumerate() {
-        if let Some(v) = s.iter().find(|v| v.y.abs() >= half_height) {
-            return Err(CoreError::invalid(
-                &format!("cells[{c}]"),
-                format!(
-                    "cell {c} crosses a wall at start: surface point at y = {:.3} µm, walls at ±{half_height} µm",
-                    v.y
-                ),
-            ));
+        if let Some(why) = s.iter().find_map(forbidden) {
+            return Err(CoreError::invalid(&format!("cells[{c}]"), format!("cell {c} {why} at start")));
         }
     }
     let reach = 2.0 * shape.radius;
+    let range = |p: Option<f64>| if p.is_some() { -1..=1 } else { 0..=0 };
     for a in 0..placements.len() {
         for b in 0..placements.len() {
             if a == b {
                 continue;
             }
-            for ix in -1..=1 {
-                for iz in -1..=1 {
-                    let shift = Vector3::new(ix as f64 * periods[0], 0.0, iz as f64 * periods[1]);
-                    let pb = Placement { center: placements[b].center + shift, ..placements[b] };
-                    if (pb.center - placements[a].center).norm() >= reach {
-                        continue;
-                    }
-                    if let Some(v) = surfaces[a].iter().find(|v| pb.contains(shape, v)) {
-                        return Err(CoreError::invalid(
-                            &format!("cells[{a}]"),
-                            format!(
-                                "cells {a} and {b} overlap at start (a surface point of cell {a} at ({:.3}, {:.3}, {:.3}) µm lies inside cell {b}{})",
-                                v.x,
-                                v.y,
-                                v.z,
-                                if ix != 0 || iz != 0 { ", periodic image" } else { "" }
-                            ),
-                        ));
+            for ix in range(periods[0]) {
+                for iy in range(periods[1]) {
+                    for iz in range(periods[2]) {
+                        let shift = Vector3::new(
+                            ix as f64 * periods[0].unwrap_or(0.0),
+                            iy as f64 * periods[1].unwrap_or(0.0),
+                            iz as f64 * periods[2].unwrap_or(0.0),
+                        );
+                        let pb = Placement { center: placements[b].center + shift, ..placements[b] };
+                        if (pb.center - placements[a].center).norm() >= reach {
+                            continue;
+                        }
+                        if let Some(v) = surfaces[a].iter().find(|v| pb.contains(shape, v)) {
+                            return Err(CoreError::invalid(
+                                &format!("cells[{a}]"),
+                                format!(
+                                    "cells {a} and {b} overlap at start (a surface point of cell {a} at ({:.3}, {:.3}, {:.3}) µm lies inside cell {b}{})",
+                                    v.x,
+                                    v.y,
+                                    v.z,
+                                    if shift.norm() > 0.0 { ", periodic image" } else { "" }
+                                ),
+                            ));
+                        }
                     }
                 }
             }

@@ -35,6 +35,9 @@ pub struct RunState {
     pub mu_history: Vec<(f64, f64)>,
     /// (time s, adhesion energy aJ) of every step.
     pub adhesion_history: Vec<(f64, f64)>,
+    /// (time s, radial average distance µm) of every step (tube).
+    #[serde(default)]
+    pub radial_history: Vec<(f64, f64)>,
     /// Largest |V/V₀ − 1| so far.
     pub max_drift: f64,
     /// The last step's report.

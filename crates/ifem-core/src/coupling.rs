@@ -39,16 +39,17 @@ use nalgebra::{Point3, Vector3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use ifem_aggregation::{Morse, Periodicity, Surface, SurfaceForceOptions, SurfaceInteraction};
+use ifem_aggregation::{Morse, Surface, SurfaceForceOptions, SurfaceInteraction};
 use ifem_fluid::deflation::RigidGroup;
-use ifem_fluid::observables::couette_effective_viscosity;
-use ifem_fluid::{Axis, BoundaryConditions, BoxMesh, FlowField, FluidParams, SolverOptions, StokesFlow};
+use ifem_fluid::{FlowField, FluidParams, SolverOptions, StokesFlow};
 use ifem_rkpm::material::MooneyRivlin;
 use ifem_rkpm::solid::Parallelism;
 
 use crate::CoreError;
 use crate::cells::{CellModel, Placement};
-use crate::transfer::{FluidCloud, PeriodicAxis, SUPPORT_FACTOR, Transfer, node_extents};
+pub use crate::geometry::ShearBox;
+use crate::geometry::{Geometry, TubeDrive, cell_free_layer, radial_average_distance};
+use crate::transfer::{FluidCloud, SUPPORT_FACTOR, Transfer, node_extents};
 
 /// Smallest relative tolerance of the iterative fluid solver when cells stiffen the operator.
 pub const ITERATIVE_TOL_WITH_CELLS: f64 = 1e-8;
@@ -97,44 +98,6 @@ impl Default for StepOptions {
             adapt_stiffening: true,
             max_volume_drift: 0.05,
         }
-    }
-}
-
-/// The sheared box of the paper's §3 (Fig. 4b): `[0, Lx] × [−H/2, H/2] × [−Lz/2, Lz/2]`, walls
-/// `y = ±H/2` moving at `±γ̇ H/2` along x, periodic in x and z.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ShearBox {
-    /// Box size (µm).
-    pub size: [f64; 3],
-    /// Hex8 elements along x, y, z.
-    pub elements: [usize; 3],
-    /// Half width (µm) of the band `|y| < band` around the shear plane refined along y
-    /// (the paper's Fig. 4a); 0 = uniform.
-    pub band_half_width: f64,
-    /// Element size ratio outside/inside the band (1 = uniform).
-    pub band_ratio: f64,
-    /// Shear rate γ̇ (1/s).
-    pub shear_rate: f64,
-    /// Plasma viscosity μ (Pa·s).
-    pub viscosity: f64,
-}
-
-impl ShearBox {
-    /// The hex8 mesh: uniform in x and z, uniform or band-refined in y.
-    pub fn mesh(&self) -> Result<BoxMesh, CoreError> {
-        let [lx, ly, lz] = self.size;
-        let [nx, ny, nz] = self.elements;
-        let y = if self.band_ratio > 1.0 && self.band_half_width > 0.0 {
-            Axis::refined_band(-0.5 * ly, 0.5 * ly, ny, 0.0, self.band_half_width, self.band_ratio)?
-        } else {
-            Axis::uniform(-0.5 * ly, 0.5 * ly, ny)?
-        };
-        Ok(BoxMesh::new(Axis::uniform(0.0, lx, nx)?, y, Axis::uniform(-0.5 * lz, 0.5 * lz, nz)?))
-    }
-
-    /// Wall speed U0 = γ̇ H / 2 (µm/s).
-    pub fn wall_speed(&self) -> f64 {
-        0.5 * self.shear_rate * self.size[1]
     }
 }
 
@@ -240,14 +203,20 @@ pub struct StepReport {
     pub stiffening: f64,
     /// Last measured λ_max(Δt B⁻¹ K_f) (stability number; < 2 is stable).
     pub stability_number: Option<f64>,
+    /// Tube: flow rate through the inlet section (µm³/s).
+    pub flow_rate: Option<f64>,
+    /// Tube: radial average distance of the cell centres from the axis (µm, Fig. 20a).
+    pub radial_distance: Option<f64>,
+    /// Tube: cell-free layer thickness (µm, [`crate::geometry::cell_free_layer`]).
+    pub cell_free_layer: Option<f64>,
 }
 
 /// A sheared box of plasma with immersed cells.
-pub struct ShearSimulation {
+pub struct Simulation {
     /// The fluid.
     pub flow: StokesFlow,
-    /// The box.
-    pub shear: ShearBox,
+    /// The flow domain.
+    pub geometry: Geometry,
     /// Cells (`None`: plasma only).
     pub cells: Option<CellSet>,
     /// Aggregation (`None`: off).
@@ -271,10 +240,13 @@ pub struct ShearSimulation {
     last_lambda: Option<f64>,
     plain_field: Option<FlowField>,
     initial_surface: Vec<Vec<Point3<f64>>>,
+    initial_centers: Vec<Point3<f64>>,
     last_fields: Option<StepFields>,
+    /// The viscosity observable of plasma alone on this mesh (tube only; Pa·s).
+    pub plasma_observable: Option<f64>,
 }
 
-/// The evolving state of a [`ShearSimulation`]: everything a step reads that the set-up does not
+/// The evolving state of a [`Simulation`]: everything a step reads that the set-up does not
 /// rebuild. Restoring it into a simulation set up from the same scene continues the run exactly
 /// (checkpoints; the last good state when a step fails).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -318,6 +290,7 @@ type CellForce = (Vec<Vector3<f64>>, f64);
 /// What a sub-step measured: μ_eff, adhesion and elastic energy, spins.
 struct Substep {
     mu: f64,
+    flow_rate: Option<f64>,
     adhesion: f64,
     elastic: f64,
     spins: Vec<[f64; 3]>,
@@ -340,29 +313,22 @@ fn check_positive(field: &str, v: f64, unit: &str) -> Result<(), CoreError> {
     }
 }
 
-impl ShearSimulation {
+impl Simulation {
     /// Sets up the box, the fluid operator, and the cells at `placements`.
     pub fn new(
-        shear: ShearBox,
+        geometry: impl Into<Geometry>,
         cells: Option<CellSpec>,
         aggregation: Option<(Morse, f64)>,
         options: StepOptions,
         solver: &SolverOptions,
     ) -> Result<Self, CoreError> {
+        let geometry = geometry.into();
         check_positive("time.dt_s", options.dt, "s")?;
-        check_positive("flow.shear_rate_per_s", shear.shear_rate, "1/s")?;
-        check_positive("flow.viscosity_pa_s", shear.viscosity, "Pa·s")?;
-        for (i, &l) in shear.size.iter().enumerate() {
-            check_positive(&format!("domain.size_um[{i}]"), l, "µm")?;
-        }
-        if shear.elements.contains(&0) {
-            return Err(CoreError::invalid("domain.elements", "need at least one element per axis"));
-        }
+        geometry.validate()?;
         check_positive("numerics.stiffening", options.stiffening, "dimensionless")?;
-        let [lx, ly, lz] = shear.size;
-        let mesh = shear.mesh()?.build();
-        let bc = BoundaryConditions::couette_box(shear.wall_speed(), [0.5 * lx, 0.0, 0.0]);
-        let params = FluidParams { viscosity: shear.viscosity, ..Default::default() };
+        let mesh = geometry.mesh()?;
+        let bc = geometry.boundary_conditions();
+        let params = FluidParams { viscosity: geometry.viscosity(), ..Default::default() };
         // with stiff cells the operator's contrast κ/μ ~ 1e7 puts the round-off floor of the
         // relative residual near 1e-9: FGMRES at 1e-10 then crawls (measured: 5000 iterations
         // short of 1e-10, 300 to 1e-8 with the rigid coarse space), so 1e-8 is the floor here
@@ -373,7 +339,7 @@ impl ShearSimulation {
         let flow = StokesFlow::new(mesh, bc, params, None, &solver)?;
         let mut sim = Self {
             flow,
-            shear,
+            geometry,
             cells: None,
             aggregation: None,
             options,
@@ -390,23 +356,34 @@ impl ShearSimulation {
             last_lambda: None,
             plain_field: None,
             initial_surface: Vec::new(),
+            initial_centers: Vec::new(),
             last_fields: None,
+            plasma_observable: None,
         };
+        if let Geometry::Tube(_) = sim.geometry {
+            // eq. 23 carries the mesh's own error (polygonal section, discrete flow rate): measure
+            // it once on plasma alone so that relative viscosities cancel it
+            let f = sim.flow.solve(None)?;
+            sim.counters.fluid_solves += 1;
+            sim.plasma_observable = Some(sim.geometry.viscosity_observable(&sim.flow.disc, &f)?.0);
+        }
         let Some(CellSpec { model, material, placements, elasticity, buoyancy, anchors }) =
             cells.filter(|c| !c.placements.is_empty())
         else {
             return Ok(sim);
         };
-        crate::cells::check_placements(&model, &placements, 0.5 * ly, [lx, lz])?;
+        let margin = SUPPORT_FACTOR * max_extent(&sim.flow.disc.mesh)[0];
+        crate::cells::check_cells_fit(
+            &model,
+            &placements,
+            &|p| sim.geometry.forbidden(p, margin),
+            sim.geometry.periods(),
+        )?;
         let mesh = &sim.flow.disc.mesh;
         let master = &sim.flow.disc.dofs.master;
-        let periodic = [
-            PeriodicAxis { axis: 0, lo: 0.0, length: lx },
-            PeriodicAxis { axis: 2, lo: -0.5 * lz, length: lz },
-        ];
         let positions: Vec<_> = placements.iter().map(|p| model.place(p)).collect();
-        check_resolution(mesh, &positions, model.membrane.params.shape.radius, [lx, lz])?;
-        sim.cloud = Some(FluidCloud::new(mesh, master, &periodic, SUPPORT_FACTOR)?);
+        check_resolution(mesh, &positions, model.membrane.params.shape.radius, &sim.geometry)?;
+        let cloud = FluidCloud::new(mesh, master, &sim.geometry.periodic_axes(), SUPPORT_FACTOR)?;
         let mut elements_of = vec![Vec::new(); mesh.n_nodes()];
         for e in 0..mesh.n_elements() {
             for &n in mesh.element(e) {
@@ -423,9 +400,12 @@ impl ShearSimulation {
                 ifem_fluid::assembly::element_volume(mesh.kind, &x)
             })
             .collect();
+        check_clear_of_walls(&sim.flow.disc, &cloud, &positions, &elements_of)?;
+        sim.cloud = Some(cloud);
         sim.elements_of = elements_of;
         sim.initial_volumes = positions.iter().map(|x| model.enclosed_volume(x)).collect();
         sim.initial_surface = positions.iter().map(|x| model.surface_positions(x)).collect();
+        sim.initial_centers = positions.iter().map(|x| model.center(x)).collect();
         let g = 2.0 * (material.c1 + material.c2);
         let n = model.n_nodes();
         let mut tethers = Vec::new();
@@ -449,7 +429,7 @@ impl ShearSimulation {
         if let Some((morse, cutoff)) = aggregation {
             let opts = SurfaceForceOptions {
                 cutoff,
-                periodicity: Periodicity { x: Some(lx), z: Some(lz) },
+                periodicity: sim.geometry.aggregation_periodicity(),
                 parallel: true,
             };
             sim.aggregation = Some(SurfaceInteraction::new(morse, opts)?);
@@ -619,8 +599,7 @@ impl ShearSimulation {
         let mesh = &self.flow.disc.mesh;
         let master = &self.flow.disc.dofs.master;
         let n = cells.model.n_nodes();
-        let [lx, _, lz] = self.shear.size;
-        let image = |d: f64, l: f64| d - l * (d / l).round();
+
         cells
             .positions
             .iter()
@@ -640,8 +619,8 @@ impl ShearSimulation {
                 let positions = nodes
                     .iter()
                     .map(|&j| {
-                        let p = mesh.nodes[j];
-                        [centre.x + image(p[0] - centre.x, lx), p[1], centre.z + image(p[2] - centre.z, lz)]
+                        let p = centre + self.geometry.minimum_image(Point3::from(mesh.nodes[j]) - centre);
+                        [p.x, p.y, p.z]
                     })
                     .collect();
                 RigidGroup { nodes, positions }
@@ -794,14 +773,14 @@ impl ShearSimulation {
             self.time += self.options.dt;
             self.steps += 1;
             let f = self.plain_field.as_ref().expect("solved");
-            let mu = self.mu_eff(f)?;
+            let (mu, q) = self.mu_eff(f)?;
             self.last_fields = Some(StepFields {
                 velocity: f.velocity.clone(),
                 pressure: f.pressure.clone(),
                 particle_velocity: Vec::new(),
                 tractions: Vec::new(),
             });
-            return Ok(self.report(mu, 0.0, 0.0, Vec::new(), 1));
+            return Ok(self.report(mu, q, 0.0, 0.0, Vec::new(), 1));
         }
         let dt = self.options.dt;
         let check_due = self.steps % self.options.stability_check_every.max(1) == 0;
@@ -834,10 +813,11 @@ impl ShearSimulation {
         for _ in 0..substeps {
             last = Some(self.substep(h, check_due)?);
         }
-        let Substep { mu, adhesion, elastic, spins, fields } = last.expect("at least one sub-step");
+        let Substep { mu, flow_rate, adhesion, elastic, spins, fields } =
+            last.expect("at least one sub-step");
         self.time += dt;
         self.steps += 1;
-        let report = self.report(mu, adhesion, elastic, spins, substeps);
+        let report = self.report(mu, flow_rate, adhesion, elastic, spins, substeps);
         if let Some((c, v)) = report
             .relative_volumes
             .iter()
@@ -861,6 +841,26 @@ impl ShearSimulation {
                 ),
             });
         }
+        if let (Geometry::Tube(t), Some(cells)) = (self.geometry, &self.cells) {
+            if t.drive == TubeDrive::Inflow {
+                let margin = SUPPORT_FACTOR * max_extent(&self.flow.disc.mesh)[0];
+                for (c, x) in cells.positions.iter().enumerate() {
+                    if let Some(why) = cells
+                        .model
+                        .surface_positions(x)
+                        .iter()
+                        .find_map(|p| self.geometry.forbidden(p, margin))
+                    {
+                        return Err(CoreError::LeftDomain {
+                            step: self.steps,
+                            time: self.time,
+                            cell: c,
+                            reason: why,
+                        });
+                    }
+                }
+            }
+        }
         self.last_fields = Some(fields);
         Ok(report)
     }
@@ -869,6 +869,11 @@ impl ShearSimulation {
     /// restore from a checkpoint).
     pub fn last_fields(&self) -> Option<&StepFields> {
         self.last_fields.as_ref()
+    }
+
+    /// Every cell's centre at set-up (µm).
+    pub fn initial_centers(&self) -> &[Point3<f64>] {
+        &self.initial_centers
     }
 
     /// Every cell's outer-surface vertices at set-up (µm), for displacements.
@@ -981,7 +986,7 @@ impl ShearSimulation {
         let t5 = Instant::now();
         let v = t.interpolate(&self.master_velocity(&field))?;
         self.breakdown.transfer += t5.elapsed().as_secs_f64();
-        let mu = self.mu_eff(&field)?;
+        let (mu, flow_rate) = self.mu_eff(&field)?;
         let cells = self.cells.as_mut().expect("cells");
         let n = cells.model.n_nodes();
         let mut spins = Vec::with_capacity(cells.positions.len());
@@ -1003,32 +1008,49 @@ impl ShearSimulation {
             particle_velocity: v,
             tractions: forces.tractions,
         };
-        Ok(Substep { mu, adhesion: forces.adhesion_energy, elastic: forces.elastic_energy, spins, fields })
+        Ok(Substep {
+            mu,
+            flow_rate,
+            adhesion: forces.adhesion_energy,
+            elastic: forces.elastic_energy,
+            spins,
+            fields,
+        })
     }
 
-    fn mu_eff(&self, f: &FlowField) -> Result<f64, CoreError> {
-        let top = self.flow.disc.reaction_on(f, "y+")?;
-        let bottom = self.flow.disc.reaction_on(f, "y-")?;
-        let [lx, ly, lz] = self.shear.size;
-        Ok(couette_effective_viscosity(top[0], bottom[0], 0.5 * ly, lx * lz, self.shear.wall_speed()))
+    /// The viscosity observable and the flow rate (tube) of a solved field.
+    fn mu_eff(&self, f: &FlowField) -> Result<(f64, Option<f64>), CoreError> {
+        self.geometry.viscosity_observable(&self.flow.disc, f)
     }
 
     fn report(
         &self,
         mu_eff: f64,
+        flow_rate: Option<f64>,
         adhesion_energy: f64,
         elastic_energy: f64,
         spins: Vec<[f64; 3]>,
         substeps: usize,
     ) -> StepReport {
         let (mut relative_volumes, mut centers, mut axes) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut radial_distance, mut cell_free) = (None, None);
         if let Some(cells) = &self.cells {
+            let mut points = Vec::new();
+            let mut c_pts = Vec::new();
             for (x, v0) in cells.positions.iter().zip(&self.initial_volumes) {
                 relative_volumes.push(cells.model.enclosed_volume(x) / v0);
                 let c = cells.model.center(x);
                 centers.push([c.x, c.y, c.z]);
+                c_pts.push(c);
                 let a = cells.model.axis(x);
                 axes.push([a.x, a.y, a.z]);
+                if let Geometry::Tube(_) = self.geometry {
+                    points.extend(cells.model.surface_positions(x));
+                }
+            }
+            if let Geometry::Tube(t) = self.geometry {
+                radial_distance = Some(radial_average_distance(&c_pts));
+                cell_free = cell_free_layer(&points, t.radius(), t.length, 1.0);
             }
         }
         StepReport {
@@ -1043,6 +1065,9 @@ impl ShearSimulation {
             substeps,
             stiffening: self.alpha,
             stability_number: self.last_lambda,
+            flow_rate,
+            radial_distance,
+            cell_free_layer: cell_free,
         }
     }
 
@@ -1095,10 +1120,9 @@ pub fn check_resolution(
     mesh: &ifem_fluid::mesh::Mesh,
     cells: &[Vec<Point3<f64>>],
     radius: f64,
-    period: [f64; 2],
+    geometry: &Geometry,
 ) -> Result<(), CoreError> {
     let extent = node_extents(mesh);
-    let image = |d: f64, l: f64| d - l * (d / l).round();
     for (c, x) in cells.iter().enumerate() {
         let (lo, hi) = x
             .iter()
@@ -1108,7 +1132,7 @@ pub fn check_resolution(
         let (mid, half) = ((lo + hi) * 0.5, (hi - lo) * 0.5);
         let mut support = Vector3::<f64>::zeros();
         for (n, p) in mesh.nodes.iter().enumerate() {
-            let d = [image(p[0] - mid.x, period[0]), p[1] - mid.y, image(p[2] - mid.z, period[1])];
+            let d = geometry.minimum_image(Vector3::from(*p) - mid);
             if (0..3).all(|k| d[k].abs() <= half[k]) {
                 support = support.sup(&(extent[n] * SUPPORT_FACTOR));
             }
@@ -1124,6 +1148,51 @@ pub fn check_resolution(
                     radius / SUPPORT_FACTOR
                 ),
             ));
+        }
+    }
+    Ok(())
+}
+
+/// The largest element extent along each axis over the mesh (µm).
+fn max_extent(mesh: &ifem_fluid::mesh::Mesh) -> Vector3<f64> {
+    node_extents(mesh).iter().fold(Vector3::zeros(), |m, e| m.sup(e))
+}
+
+/// Refuses a cell whose stiffened region touches a wall: the implicit stiffness goes on every
+/// element around a node the cell's particles interpolate from, and if such an element has a
+/// node of prescribed velocity (a no-slip or moving wall, an inlet) the wall holds the whole cell
+/// — measured: three discs 2 µm from a tube wall moved at 0.2 µm/s in a 10 µm/s flow, and the
+/// blocked flow leaked through the pressure stabilization. A cell needs about 2.6 local element
+/// sizes (transfer support 1.6 + one element) of clearance: refine the mesh near the wall or move
+/// the cell.
+fn check_clear_of_walls(
+    disc: &ifem_fluid::problem::Discretization,
+    cloud: &FluidCloud,
+    cells: &[Vec<Point3<f64>>],
+    elements_of: &[Vec<usize>],
+) -> Result<(), CoreError> {
+    use ifem_fluid::dofmap::Dof;
+    let held = |n: usize| (0..3).all(|c| matches!(disc.dofs.dof(n, c), Dof::Fixed(_)));
+    for (c, x) in cells.iter().enumerate() {
+        let t = cloud.transfer(x)?;
+        for i in 0..t.w.rows() {
+            let row = t.w.outer_view(i).expect("row");
+            for &j in row.indices() {
+                let wall = elements_of[j]
+                    .iter()
+                    .flat_map(|&e| disc.mesh.element(e).iter().copied())
+                    .find(|&n| held(n));
+                if let Some(n) = wall {
+                    let (p, q) = (x[i], disc.mesh.nodes[n]);
+                    return Err(CoreError::invalid(
+                        &format!("cells[{c}]"),
+                        format!(
+                            "cell {c} is too close to a wall for this mesh: its particle at ({:.3}, {:.3}, {:.3}) µm stiffens an element with the wall node ({:.3}, {:.3}, {:.3}) µm, so the wall would hold the cell; keep about 2.6 local element sizes between cell and wall (move the cell or refine the mesh near the wall)",
+                            p.x, p.y, p.z, q[0], q[1], q[2]
+                        ),
+                    ));
+                }
+            }
         }
     }
     Ok(())

@@ -2,7 +2,8 @@
 //!
 //! With radius a, shear rate γ̇, plasma viscosity μ and density ρ, shear modulus G = 2(C1 + C2):
 //!
-//! - Reynolds numbers `Re = ρ U0 H / μ` (box, U0 = γ̇H/2) and `Re_p = ρ γ̇ a² / μ` (particle);
+//! - Reynolds numbers `Re = ρ U L / μ` (box: U0 = γ̇H/2, L = H; tube: ū, D) and
+//!   `Re_p = ρ γ̇ a² / μ` (particle; in a tube γ̇ = 4ū/R, the wall shear rate of plasma);
 //! - capillary number `Ca = μ γ̇ / G` (viscous over elastic stress);
 //! - adhesion number `Ad = De / (μ γ̇ a)` (adhesion energy per area over viscous stress × a);
 //! - buoyancy number `Bu = |Δρ| g a / (μ γ̇)`;
@@ -61,15 +62,15 @@ impl Numbers {
     pub fn of(scene: &Scene) -> Result<Self, CoreError> {
         let rho = scene.flow.density_g_cm3 * 1e-9;
         let mu = scene.flow.viscosity_pa_s;
-        let g_rate = scene.flow.shear_rate_per_s;
-        let h = scene.domain.size_um[1];
+        let g_rate = scene.shear_rate_scale();
+        let (u, l) = scene.reynolds_scales();
         let a = scene.cells.radius_um;
         let m = scene.material()?;
         let shear_modulus = 2.0 * (m.c1 + m.c2);
         let de = scene.aggregation.as_ref().map_or(0.0, |a| a.de_uj_per_m2);
         let drho = (scene.cells.density_g_cm3 - scene.flow.density_g_cm3).abs() * 1e-9;
         Ok(Self {
-            reynolds: rho * 0.5 * g_rate * h * h / mu,
+            reynolds: rho * u * l / mu,
             particle_reynolds: rho * g_rate * a * a / mu,
             capillary: mu * g_rate / shear_modulus,
             adhesion: de / (mu * g_rate * a),
@@ -133,15 +134,22 @@ impl Effects {
                         ),
                     ));
                 }
-                for needed in [EffectName::Walls, EffectName::Periodicity] {
-                    if !set.contains(&needed) {
-                        return Err(CoreError::invalid(
-                            "effects",
-                            format!(
-                                "the shear box needs {needed:?} (moving walls, periodic x and z); add it to the list"
-                            ),
-                        ));
-                    }
+                let (needed, what): (&[EffectName], &str) = match &scene.tube {
+                    None => (
+                        &[EffectName::Walls, EffectName::Periodicity],
+                        "the shear box needs moving walls and periodic x and z",
+                    ),
+                    Some(t) if t.drive == crate::geometry::TubeDrive::Periodic => (
+                        &[EffectName::Walls, EffectName::Periodicity],
+                        "the periodic tube needs its wall and periodic x",
+                    ),
+                    Some(_) => (&[EffectName::Walls], "the tube needs its wall"),
+                };
+                if let Some(missing) = needed.iter().find(|e| !set.contains(e)) {
+                    return Err(CoreError::invalid(
+                        "effects",
+                        format!("{what}: add {missing:?} to the list"),
+                    ));
                 }
                 let agg = set.contains(&EffectName::Aggregation);
                 if agg && scene.aggregation.is_none() {

@@ -41,6 +41,7 @@ pub mod cells;
 pub mod checkpoint;
 pub mod coupling;
 pub mod effects;
+pub mod geometry;
 pub mod output;
 pub mod run;
 pub mod scene;
@@ -89,6 +90,20 @@ pub enum CoreError {
         /// The file or directory.
         path: String,
         /// The system's reason.
+        reason: String,
+    },
+    /// A cell reached a part of the domain it may not enter (the outlet of a tube with inflow).
+    #[error(
+        "run stopped at step {step} (t = {time:.6e} s): cell {cell} {reason}; lengthen the tube, shorten the run or use the periodic drive"
+    )]
+    LeftDomain {
+        /// Step index.
+        step: usize,
+        /// Time (s).
+        time: f64,
+        /// The cell.
+        cell: usize,
+        /// Where it went.
         reason: String,
     },
     /// NaN or divergence detected during a run.

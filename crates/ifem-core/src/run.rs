@@ -20,8 +20,9 @@ use ifem_fluid::{SolverKind, SolverOptions};
 use crate::CoreError;
 use crate::cells::CellModel;
 use crate::checkpoint::{self, Checkpoint, RunState};
-use crate::coupling::{Breakdown, CellSpec, Counters, Integrator, ShearSimulation, SimState, StepReport};
+use crate::coupling::{Breakdown, CellSpec, Counters, Integrator, SimState, Simulation, StepReport};
 use crate::effects::{Effects, GRAVITY_UM_S2, Numbers};
+use crate::geometry::{Geometry, radial_average_distance};
 use crate::output::fields::{cells_grid, fluid_grid};
 use crate::output::vtk::{PvdEntry, pvd_xml};
 use crate::output::{plot, prepare_dir, write_atomic};
@@ -77,6 +78,35 @@ pub struct Summary {
     pub counters: Counters,
     /// Seconds per part.
     pub breakdown: Breakdown,
+    /// `"shear box"` or `"tube"`.
+    pub geometry: String,
+    /// Tube results (absent for the box).
+    #[serde(flatten)]
+    pub tube: Option<TubeSummary>,
+}
+
+/// What a tube run measured (paper §3.4).
+#[derive(Debug, Clone, Serialize)]
+pub struct TubeSummary {
+    /// Apparent viscosity of eq. 23, averaged over `t ≥ average_from_s` (Pa·s).
+    pub mu_app_pa_s: f64,
+    /// Relative viscosity μ_app / μ_app(plasma alone, same mesh): the mesh's own error in eq. 23
+    /// (polygonal section, discrete flow rate) cancels.
+    pub mu_rel: f64,
+    /// μ_app of plasma alone on the same mesh (Pa·s): μ up to the discretization error.
+    pub mu_app_plasma_pa_s: f64,
+    /// Radial average distance of the cells at the start (µm).
+    pub radial_distance_initial_um: f64,
+    /// Radial average distance of the cells at the end (µm, Fig. 20a).
+    pub radial_distance_final_um: f64,
+    /// Cell-free layer thickness at the end (µm).
+    pub cell_free_layer_um: f64,
+    /// Flow rate at the end (µm³/s).
+    pub flow_rate_um3_s: f64,
+    /// Tube diameter (µm).
+    pub diameter_um: f64,
+    /// Drive.
+    pub drive: crate::geometry::TubeDrive,
 }
 
 /// A scene being run.
@@ -88,7 +118,7 @@ pub struct Run {
     /// Its effects.
     pub effects: Effects,
     /// The simulation.
-    pub sim: ShearSimulation,
+    pub sim: Simulation,
     /// The parameter set, for every result.
     pub parameter_set: String,
     /// Interaction description (log).
@@ -106,9 +136,14 @@ fn io(path: &Path, e: std::io::Error) -> CoreError {
     CoreError::Io { path: path.display().to_string(), reason: e.to_string() }
 }
 
-/// The CSV header for `n_cells` cells.
-fn csv_header(n_cells: usize) -> String {
-    let mut header = "step,time_s,mu_eff_pa_s,adhesion_energy_aj,elastic_energy_aj".to_string();
+/// The CSV header for `n_cells` cells (a tube adds flow rate, radial distance and cell-free layer).
+fn csv_header(n_cells: usize, tube: bool) -> String {
+    let mut header = if tube {
+        "step,time_s,mu_app_pa_s,adhesion_energy_aj,elastic_energy_aj,flow_rate_um3_s,radial_distance_um,cell_free_layer_um"
+    } else {
+        "step,time_s,mu_eff_pa_s,adhesion_energy_aj,elastic_energy_aj"
+    }
+    .to_string();
     for c in 0..n_cells {
         header.push_str(&format!(
             ",vol_rel_{c},x_{c}_um,y_{c}_um,z_{c}_um,ax_{c},ay_{c},az_{c},spin_z_{c}_per_s"
@@ -148,7 +183,8 @@ impl Run {
             let path = dir.join("observables.csv");
             let mut w = BufWriter::new(File::create(&path).map_err(|e| io(&path, e))?);
             writeln!(w, "# {}", run.parameter_set).map_err(|e| io(&path, e))?;
-            writeln!(w, "{}", csv_header(run.sim.n_cells())).map_err(|e| io(&path, e))?;
+            let tube = matches!(run.sim.geometry, Geometry::Tube(_));
+            writeln!(w, "{}", csv_header(run.sim.n_cells(), tube)).map_err(|e| io(&path, e))?;
             run.csv = Some(w);
             for stale in ["fluid.pvd", "cells.pvd"] {
                 let _ = std::fs::remove_file(dir.join(stale));
@@ -222,7 +258,7 @@ impl Run {
         };
         let aggregation = if effects.aggregation { morse.map(|(m, cutoff, _)| (m, cutoff)) } else { None };
         let options = scene.step_options(effects.integrator);
-        let sim = ShearSimulation::new(scene.shear_box(), cells, aggregation, options, solver)?;
+        let sim = Simulation::new(scene.geometry(), cells, aggregation, options, solver)?;
         let parameter_set = parameter_set(&scene, &sim, effects.aggregation);
         Ok(Self {
             scene,
@@ -268,6 +304,9 @@ impl Run {
         self.state.stepping_seconds += t0.elapsed().as_secs_f64();
         self.state.mu_history.push((r.time, r.mu_eff));
         self.state.adhesion_history.push((r.time, r.adhesion_energy));
+        if let Some(d) = r.radial_distance {
+            self.state.radial_history.push((r.time, d));
+        }
         for v in &r.relative_volumes {
             self.state.max_drift = self.state.max_drift.max((v - 1.0).abs());
         }
@@ -324,6 +363,10 @@ impl Run {
             "{},{:.9e},{:.12e},{:.9e},{:.9e}",
             self.sim.steps, r.time, r.mu_eff, r.adhesion_energy, r.elastic_energy
         );
+        if let Geometry::Tube(_) = self.sim.geometry {
+            let f = |v: Option<f64>| v.map_or("nan".to_string(), |v| format!("{v:.9e}"));
+            line.push_str(&format!(",{},{},{}", f(r.flow_rate), f(r.radial_distance), f(r.cell_free_layer)));
+        }
         for c in 0..r.relative_volumes.len() {
             let (p, a) = (r.centers[c], r.axes[c]);
             let spin = r.spins.get(c).map_or(0.0, |s| s[2]);
@@ -424,7 +467,7 @@ impl Run {
             cells: self.sim.n_cells(),
             haematocrit: self.sim.n_cells() as f64 * cell_volume / box_volume,
             mesh_nodes: self.sim.flow.disc.mesh.n_nodes(),
-            shear_rate_per_s: self.scene.flow.shear_rate_per_s,
+            shear_rate_per_s: self.scene.shear_rate_scale(),
             dt_s: self.scene.time.dt_s,
             integrator: self.effects.integrator,
             stiffening: last.map_or(self.sim.options.stiffening, |r| r.stiffening),
@@ -433,6 +476,27 @@ impl Run {
             effects: self.effects.reasons.clone(),
             counters: self.sim.counters,
             breakdown: self.sim.breakdown,
+            geometry: match self.sim.geometry {
+                Geometry::Shear(_) => "shear box".into(),
+                Geometry::Tube(_) => "tube".into(),
+            },
+            tube: match self.sim.geometry {
+                Geometry::Tube(t) => {
+                    let plasma = self.sim.plasma_observable.unwrap_or(f64::NAN);
+                    Some(TubeSummary {
+                        mu_app_pa_s: mu,
+                        mu_rel: mu / plasma,
+                        mu_app_plasma_pa_s: plasma,
+                        radial_distance_initial_um: radial_average_distance(self.sim.initial_centers()),
+                        radial_distance_final_um: last.and_then(|r| r.radial_distance).unwrap_or(f64::NAN),
+                        cell_free_layer_um: last.and_then(|r| r.cell_free_layer).unwrap_or(f64::NAN),
+                        flow_rate_um3_s: last.and_then(|r| r.flow_rate).unwrap_or(f64::NAN),
+                        diameter_um: t.diameter,
+                        drive: t.drive,
+                    })
+                }
+                Geometry::Shear(_) => None,
+            },
         }
     }
 
@@ -450,13 +514,26 @@ impl Run {
                 self.write_checkpoint()?;
             }
             if !self.state.mu_history.is_empty() {
+                let (file, label) = match self.sim.geometry {
+                    Geometry::Shear(_) => ("mu_eff.png", "µ_eff (Pa·s)"),
+                    Geometry::Tube(_) => ("mu_app.png", "µ_app (Pa·s)"),
+                };
                 plot::line_plot(
-                    &dir.join("mu_eff.png"),
-                    &format!("effective viscosity (eq. 20): {}", self.scene.title),
+                    &dir.join(file),
+                    &format!("{}: {}", self.sim.geometry.observable_name(), self.scene.title),
                     "t (s)",
-                    "µ_eff (Pa·s)",
+                    label,
                     &self.state.mu_history,
                 )?;
+                if !self.state.radial_history.is_empty() {
+                    plot::line_plot(
+                        &dir.join("radial_distance.png"),
+                        &format!("radial average distance of the cells (Fig. 20a): {}", self.scene.title),
+                        "t (s)",
+                        "distance from the axis (µm)",
+                        &self.state.radial_history,
+                    )?;
+                }
                 plot::line_plot(
                     &dir.join("adhesion_energy.png"),
                     &format!("adhesion energy: {}", self.scene.title),
@@ -482,7 +559,7 @@ fn push_frame(frames: &mut Vec<PvdEntry>, time: f64, file: String) {
 
 /// Describes the parameter set: aggregation printed or coarse-grained, stiffness, and where the
 /// run departs from the paper's Table 1 values.
-fn parameter_set(scene: &Scene, sim: &ShearSimulation, aggregation: bool) -> String {
+fn parameter_set(scene: &Scene, sim: &Simulation, aggregation: bool) -> String {
     let agg = match (&scene.aggregation, aggregation) {
         (Some(a), true) if a.range == RangeName::CoarseGrained => format!(
             "coarse-grained aggregation (Morse De = {} µJ/m², range {} µm, cutoff {} µm)",
@@ -495,8 +572,21 @@ fn parameter_set(scene: &Scene, sim: &ShearSimulation, aggregation: bool) -> Str
         _ => "paper printed values (no aggregation)".into(),
     };
     let m = scene.material().map(|m| (m.c1, m.c2)).unwrap_or((f64::NAN, f64::NAN));
+    let mesh = match &scene.tube {
+        Some(t) => format!(
+            "tube D = {} µm, L = {} µm, {:?} drive, ū = {} µm/s; fluid mesh {} nodes (paper Table 3: 25,098–75,678)",
+            t.diameter_um,
+            t.length_um,
+            t.drive,
+            t.mean_velocity_um_s,
+            sim.flow.disc.mesh.n_nodes()
+        ),
+        None => {
+            format!("fluid mesh {} nodes (paper Table 1: {PAPER_TABLE1_NODES})", sim.flow.disc.mesh.n_nodes())
+        }
+    };
     format!(
-        "{agg}; cells {:?} C1 = {:.4e} Pa, C2 = {:.4e} Pa, R0 = {} µm, {} particles; μ = {} Pa·s; dt = {} s (paper 1e-3); fluid mesh {} nodes (paper Table 1: {PAPER_TABLE1_NODES})",
+        "{agg}; cells {:?} C1 = {:.4e} Pa, C2 = {:.4e} Pa, R0 = {} µm, {} particles; μ = {} Pa·s; dt = {} s (paper 1e-3); {mesh}",
         scene.cells.stiffness,
         m.0,
         m.1,
@@ -504,6 +594,5 @@ fn parameter_set(scene: &Scene, sim: &ShearSimulation, aggregation: bool) -> Str
         sim.cells.as_ref().map_or(0, |c| c.model.n_nodes()),
         scene.flow.viscosity_pa_s,
         scene.time.dt_s,
-        sim.flow.disc.mesh.n_nodes()
     )
 }

@@ -25,6 +25,7 @@ use ifem_rkpm::material::{MooneyRivlin, Stiffness};
 use crate::CoreError;
 use crate::cells::Placement;
 use crate::coupling::{Integrator, ShearBox, StepOptions};
+use crate::geometry::{Geometry, Tube, TubeDrive};
 
 /// A complete scene.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
@@ -46,6 +47,48 @@ pub struct Scene {
     pub effects: EffectsChoice,
     /// Outputs.
     pub output: Output,
+    /// A tube instead of the sheared box (paper §3.4); with it, `[domain]` and
+    /// `flow.shear_rate_per_s` are not used and must be left out.
+    pub tube: Option<TubeSection>,
+}
+
+/// The tube of the paper's §3.4 (Fig. 18): along x from 0 to L, axis y = z = 0, no-slip wall.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TubeSection {
+    /// Diameter D (µm). Default 15 (the paper's Fig. 18–20 case; Table 3: 11, 15, 20, 30).
+    pub diameter_um: f64,
+    /// Length L (µm). Default 40.
+    pub length_um: f64,
+    /// Mean velocity ū (µm/s): of the inflow, or of plasma alone under the periodic drive.
+    /// Default 10 (the paper's inflow).
+    pub mean_velocity_um_s: f64,
+    /// `"inflow"` (the paper's: Poiseuille inflow, traction-free outlet) or `"periodic"`
+    /// (pressure-driven, no entrance effects). Default inflow.
+    pub drive: TubeDrive,
+    /// Elements along each side of the O-grid's central block. Default 6.
+    pub core_elements: usize,
+    /// Element layers of the O-ring toward the wall. Default 4.
+    pub ring_layers: usize,
+    /// Thickness ratio of consecutive ring layers, inner over outer (finer at the wall). Default 1.2.
+    pub ring_ratio: f64,
+    /// Elements along the axis. Default 40.
+    pub axial_elements: usize,
+}
+
+impl Default for TubeSection {
+    fn default() -> Self {
+        Self {
+            diameter_um: 15.0,
+            length_um: 40.0,
+            mean_velocity_um_s: 10.0,
+            drive: TubeDrive::Inflow,
+            core_elements: 6,
+            ring_layers: 4,
+            ring_ratio: 1.2,
+            axial_elements: 40,
+        }
+    }
 }
 
 /// The box `[0, Lx] × [−H/2, H/2] × [−Lz/2, Lz/2]`, walls at `y = ±H/2`, periodic in x and z.
@@ -359,6 +402,28 @@ impl Scene {
 
     /// Checks every value (names the field and the reason).
     pub fn validate(&self) -> Result<(), CoreError> {
+        if self.tube.is_some() {
+            if self.domain != Domain::default() {
+                return Err(CoreError::invalid(
+                    "domain",
+                    "a scene has either a [domain] (the sheared box) or a [tube], not both",
+                ));
+            }
+            if self.flow.shear_rate_per_s != Flow::default().shear_rate_per_s {
+                return Err(CoreError::invalid(
+                    "flow.shear_rate_per_s",
+                    "a tube is driven by tube.mean_velocity_um_s, not by a shear rate",
+                ));
+            }
+            self.geometry().validate()?;
+            let n = self.tube.as_ref().map_or(0, |t| {
+                (t.core_elements.pow(2) + 4 * t.core_elements * t.ring_layers)
+                    .saturating_mul(t.axial_elements)
+            });
+            if n > MAX_ELEMENTS {
+                return Err(CoreError::invalid("tube", format!("{n} elements is more than {MAX_ELEMENTS}")));
+            }
+        }
         for (i, &l) in self.domain.size_um.iter().enumerate() {
             positive(&format!("domain.size_um[{i}]"), l, "µm")?;
         }
@@ -460,26 +525,60 @@ impl Scene {
         if self.output.dir.trim().is_empty() {
             return Err(CoreError::invalid("output.dir", "must not be empty"));
         }
-        let [lx, ly, lz] = self.domain.size_um;
+        let geometry = self.geometry();
         for (i, p) in self.placements()?.iter().enumerate() {
             let c = p.center;
-            if !(c.x >= 0.0 && c.x < lx && c.y.abs() < 0.5 * ly && c.z >= -0.5 * lz && c.z < 0.5 * lz) {
+            if !geometry.contains(&c) {
+                let domain = match geometry {
+                    Geometry::Shear(b) => {
+                        let [lx, ly, lz] = b.size;
+                        format!("the box [0, {lx}) × (−{0}, {0}) × [−{1}, {1}) µm", 0.5 * ly, 0.5 * lz)
+                    }
+                    Geometry::Tube(t) => format!("the tube 0 ≤ x ≤ {} µm, r < {} µm", t.length, t.radius()),
+                };
                 return Err(CoreError::invalid(
                     &format!("cells[{i}]"),
-                    format!(
-                        "centre ({:.3}, {:.3}, {:.3}) µm lies outside the box [0, {lx}) × (−{}, {}) × [−{}, {}) µm",
-                        c.x,
-                        c.y,
-                        c.z,
-                        0.5 * ly,
-                        0.5 * ly,
-                        0.5 * lz,
-                        0.5 * lz
-                    ),
+                    format!("centre ({:.3}, {:.3}, {:.3}) µm lies outside {domain}", c.x, c.y, c.z),
                 ));
             }
         }
         Ok(())
+    }
+
+    /// The flow domain: the tube when the scene has one, else the sheared box.
+    pub fn geometry(&self) -> Geometry {
+        match &self.tube {
+            Some(t) => Geometry::Tube(Tube {
+                diameter: t.diameter_um,
+                length: t.length_um,
+                mean_velocity: t.mean_velocity_um_s,
+                drive: t.drive,
+                viscosity: self.flow.viscosity_pa_s,
+                core_elements: t.core_elements,
+                ring_layers: t.ring_layers,
+                ring_ratio: t.ring_ratio,
+                axial_elements: t.axial_elements,
+            }),
+            None => Geometry::Shear(self.shear_box()),
+        }
+    }
+
+    /// The characteristic shear rate (1/s): the box's γ̇, or the tube's mean wall shear rate of
+    /// plasma alone, `4 ū / R` (Poiseuille).
+    pub fn shear_rate_scale(&self) -> f64 {
+        match &self.tube {
+            Some(t) => 4.0 * t.mean_velocity_um_s / (0.5 * t.diameter_um),
+            None => self.flow.shear_rate_per_s,
+        }
+    }
+
+    /// Velocity and length scales of the Reynolds number (µm/s, µm): the box's wall speed and
+    /// height, or the tube's mean velocity and diameter.
+    pub fn reynolds_scales(&self) -> (f64, f64) {
+        match &self.tube {
+            Some(t) => (t.mean_velocity_um_s, t.diameter_um),
+            None => (0.5 * self.flow.shear_rate_per_s * self.domain.size_um[1], self.domain.size_um[1]),
+        }
     }
 
     /// The sheared box.

@@ -7,7 +7,7 @@ use std::sync::Arc;
 
 use ifem_core::CoreError;
 use ifem_core::cells::{CellModel, Placement};
-use ifem_core::coupling::{CellSpec, Integrator, ShearBox, ShearSimulation, StepOptions};
+use ifem_core::coupling::{CellSpec, Integrator, ShearBox, Simulation, StepOptions};
 use ifem_fluid::SolverOptions;
 use ifem_rkpm::cell::{EvansFung, MembraneParams};
 use ifem_rkpm::material::{MooneyRivlin, Stiffness};
@@ -42,8 +42,8 @@ fn sim(
     cells: Option<CellSpec>,
     agg: Option<(ifem_aggregation::Morse, f64)>,
     opts: StepOptions,
-) -> Result<ShearSimulation, CoreError> {
-    ShearSimulation::new(shear(rate, [16, 12, 8]), cells, agg, opts, &SolverOptions::default())
+) -> Result<Simulation, CoreError> {
+    Simulation::new(shear(rate, [16, 12, 8]), cells, agg, opts, &SolverOptions::default())
 }
 
 fn coarse_morse(width: f64) -> (ifem_aggregation::Morse, f64) {
@@ -77,7 +77,7 @@ fn centred_stiff_sphere_spins_at_half_the_shear_rate_without_drift() {
     let opts = StepOptions { dt: 0.01, ..Default::default() };
     let cube = ShearBox { size: [24.0; 3], elements: [18; 3], ..shear(rate, [18; 3]) };
     let cells = spec(&model, MooneyRivlin::preset(Stiffness::Hardened), pl);
-    let mut s = ShearSimulation::new(cube, Some(cells), None, opts, &SolverOptions::default()).unwrap();
+    let mut s = Simulation::new(cube, Some(cells), None, opts, &SolverOptions::default()).unwrap();
     let mut last = None;
     for _ in 0..3 {
         last = Some(s.step().unwrap());
@@ -139,7 +139,7 @@ fn effects_that_are_off_cost_nothing() {
     assert_eq!(s.counters.factorizations, 1, "the plain operator is never refactored");
 }
 
-fn no_interpenetration(model: &CellModel, s: &ShearSimulation) {
+fn no_interpenetration(model: &CellModel, s: &Simulation) {
     let cells = s.cells.as_ref().unwrap();
     let shape = &model.membrane.params.shape;
     for (a, xa) in cells.positions.iter().enumerate() {
@@ -154,7 +154,7 @@ fn no_interpenetration(model: &CellModel, s: &ShearSimulation) {
     }
 }
 
-fn run_hard_case(s: &mut ShearSimulation, steps: usize) -> f64 {
+fn run_hard_case(s: &mut Simulation, steps: usize) -> f64 {
     let mut drift: f64 = 0.0;
     for k in 0..steps {
         let r = s.step().unwrap_or_else(|e| panic!("step {k}: {e}"));

@@ -11,12 +11,12 @@
 use nalgebra::Vector3;
 
 use crate::CoreError;
-use crate::coupling::ShearSimulation;
+use crate::coupling::Simulation;
 use crate::output::vtk::{CellType, DataArray, UnstructuredGrid};
 use ifem_fluid::element::ElementKind;
 
 /// The fluid frame of the last completed step (`None` before the first step).
-pub fn fluid_grid(sim: &ShearSimulation) -> Result<Option<UnstructuredGrid>, CoreError> {
+pub fn fluid_grid(sim: &Simulation) -> Result<Option<UnstructuredGrid>, CoreError> {
     let Some(f) = sim.last_fields() else { return Ok(None) };
     let mesh = &sim.flow.disc.mesh;
     let mut g = UnstructuredGrid::new(mesh.nodes.clone());
@@ -31,19 +31,17 @@ pub fn fluid_grid(sim: &ShearSimulation) -> Result<Option<UnstructuredGrid>, Cor
 }
 
 /// The cells frame of the current state (`None` without cells).
-pub fn cells_grid(sim: &ShearSimulation) -> Result<Option<UnstructuredGrid>, CoreError> {
+pub fn cells_grid(sim: &Simulation) -> Result<Option<UnstructuredGrid>, CoreError> {
     let Some(cells) = sim.cells.as_ref() else { return Ok(None) };
     let model = &cells.model;
     let (n, ns) = (model.n_nodes(), model.n_surface());
-    let [lx, _, lz] = sim.shear.size;
     let fields = sim.last_fields();
     let (mut points, mut disp, mut vel, mut trac, mut ids, mut tris) =
         (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for (c, x) in cells.positions.iter().enumerate() {
         let s = model.surface_positions(x);
         let centre = model.center(x);
-        let shift =
-            Vector3::new(-lx * (centre.x / lx).floor(), 0.0, -lz * ((centre.z + 0.5 * lz) / lz).floor());
+        let shift = sim.geometry.wrap_shift(&centre);
         let base = points.len();
         for (j, p) in s.iter().enumerate() {
             let q = p + shift;
