@@ -8,8 +8,8 @@ use std::process::Command;
 /// A valid small scene (one cell, coarse mesh) that each row breaks in one place.
 const BASE: &str = r#"
 [domain]
-size_um = [24.0, 16.0, 8.0]
-elements = [16, 12, 6]
+size_um = [24.0, 20.0, 8.0]
+elements = [16, 15, 6]
 band_ratio = 1.0
 [time]
 dt_s = 0.02
@@ -73,7 +73,7 @@ fn non_positive_viscosity() {
 
 #[test]
 fn non_positive_size() {
-    let e = fails("size", &BASE.replace("[24.0, 16.0, 8.0]", "[24.0, -16.0, 8.0]"), &[]);
+    let e = fails("size", &BASE.replace("[24.0, 20.0, 8.0]", "[24.0, -20.0, 8.0]"), &[]);
     expect(&e, &["domain.size_um[1]", "must be positive"]);
 }
 
@@ -91,8 +91,14 @@ fn cells_overlapping_each_other() {
 
 #[test]
 fn cell_overlapping_a_wall() {
-    let e = fails("wall", &BASE.replace("[12.0, 0.0, 0.0]", "[12.0, 4.0, 0.0]"), &[]);
+    let e = fails("wall", &BASE.replace("[12.0, 0.0, 0.0]", "[12.0, 6.0, 0.0]"), &[]);
     expect(&e, &["cells", "wall"]);
+}
+
+#[test]
+fn cell_too_close_to_a_wall_for_the_mesh() {
+    let e = fails("close", &BASE.replace("[12.0, 0.0, 0.0]", "[12.0, 3.5, 0.0]"), &[]);
+    expect(&e, &["cells[0]", "too close to a wall for this mesh", "2.6 local element sizes"]);
 }
 
 #[test]
@@ -103,7 +109,7 @@ fn cell_outside_the_domain() {
 
 #[test]
 fn mesh_too_coarse_for_the_kernel_support() {
-    let e = fails("coarse", &BASE.replace("[16, 12, 6]", "[4, 12, 6]"), &[]);
+    let e = fails("coarse", &BASE.replace("[16, 15, 6]", "[4, 15, 6]"), &[]);
     expect(&e, &["domain.elements", "too coarse", "support along x"]);
 }
 

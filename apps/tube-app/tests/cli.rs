@@ -3,7 +3,7 @@
 //! apparent viscosity and keeps its volume, and the run leaves its summary keys and plots; a cell
 //! too close to the wall for the mesh, and a scene without a tube, are refused with the reason.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
 /// A small tube (D = 20 µm, L = 20 µm, 4.4k nodes) with one centred cell facing the flow.
@@ -34,7 +34,7 @@ fn tmp(name: &str) -> PathBuf {
     d
 }
 
-fn run(dir: &PathBuf, scene: &str, args: &[&str]) -> std::process::Output {
+fn run(dir: &Path, scene: &str, args: &[&str]) -> std::process::Output {
     let path = dir.join("scene.toml");
     std::fs::write(&path, scene).unwrap();
     Command::new(env!("CARGO_BIN_EXE_tube-app"))

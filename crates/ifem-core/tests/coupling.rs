@@ -336,7 +336,7 @@ fn an_anchored_cell_does_not_rotate() {
 #[test]
 fn a_volume_drift_beyond_the_bound_stops_the_run() {
     let model = small_cell(EvansFung::paper());
-    let pl = vec![Placement::new([12.0, 2.0, 0.0], [1.0, 1.0, 0.0]).unwrap()];
+    let pl = vec![Placement::new([12.0, 0.0, 0.0], [1.0, 1.0, 0.0]).unwrap()];
     let opts = StepOptions { dt: 0.02, max_volume_drift: 1e-12, ..Default::default() };
     let mut s =
         sim(3.0, Some(spec(&model, MooneyRivlin::preset(Stiffness::Normal), pl)), None, opts).unwrap();
