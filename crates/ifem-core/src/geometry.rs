@@ -169,6 +169,14 @@ impl Geometry {
         Ok(())
     }
 
+    /// Volume of the domain (µm³): the box, or the tube's π R² L.
+    pub fn volume(&self) -> f64 {
+        match self {
+            Geometry::Shear(b) => b.size.iter().product(),
+            Geometry::Tube(t) => std::f64::consts::PI * t.radius().powi(2) * t.length,
+        }
+    }
+
     /// Plasma viscosity μ (Pa·s).
     pub fn viscosity(&self) -> f64 {
         match self {

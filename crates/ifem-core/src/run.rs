@@ -56,7 +56,7 @@ pub struct Summary {
     pub time_s: f64,
     /// Cells.
     pub cells: usize,
-    /// Haematocrit (enclosed cell volume / box volume).
+    /// Haematocrit (enclosed cell volume / domain volume).
     pub haematocrit: f64,
     /// Fluid mesh nodes.
     pub mesh_nodes: usize,
@@ -449,7 +449,7 @@ impl Run {
         } else {
             window.iter().sum::<f64>() / window.len() as f64
         };
-        let box_volume: f64 = self.scene.domain.size_um.iter().product();
+        let box_volume = self.sim.geometry.volume();
         let cell_volume = self.sim.cells.as_ref().map_or(0.0, |c| c.model.membrane.enclosed_volume());
         let steps = self.sim.steps;
         let last = self.state.last.as_ref();

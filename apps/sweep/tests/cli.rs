@@ -1,0 +1,40 @@
+//! The sweep command: a two-case shear-rate sweep writes its table (one `ok` row per case, the
+//! parameter set in each) and its plot; run again, it reads the finished cases back instead of
+//! redoing them; bad values are named.
+
+use std::process::Command;
+
+fn sweep(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_sweep")).args(args).env("RUST_BACKTRACE", "0").output().unwrap()
+}
+
+#[test]
+fn a_small_shear_rate_sweep_writes_its_table_and_resumes() {
+    let dir = std::env::temp_dir().join(format!("sweep-test-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let args = ["shear-rate", "--values", "1,3", "--end-time", "0.04", "--out", dir.to_str().unwrap()];
+    let out = sweep(&args);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let csv = std::fs::read_to_string(dir.join("shear-rate.csv")).unwrap();
+    let rows: Vec<&str> = csv.lines().filter(|l| !l.starts_with('#')).skip(1).collect();
+    assert_eq!(rows.len(), 2, "{csv}");
+    for r in &rows {
+        assert!(r.contains(",ok,") && r.contains("coarse-grained"), "{r}");
+        let rel: f64 = r.split(',').nth(3).unwrap().parse().unwrap();
+        assert!(rel > 1.0 && rel < 10.0, "{r}");
+    }
+    let png = std::fs::read(dir.join("shear-rate.png")).unwrap();
+    assert!(png.starts_with(b"\x89PNG"));
+    // again: both cases are read back, not rerun, and the table is the same
+    let out = sweep(&args);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert_eq!(err.matches("finished earlier, read back").count(), 2, "{err}");
+    assert_eq!(
+        std::fs::read_to_string(dir.join("shear-rate.csv")).unwrap().lines().count(),
+        csv.lines().count()
+    );
+    let bad = sweep(&["shear-rate", "--values", "-1", "--out", dir.to_str().unwrap()]);
+    assert!(!bad.status.success() && String::from_utf8_lossy(&bad.stderr).contains("must be positive"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
