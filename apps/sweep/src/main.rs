@@ -9,7 +9,8 @@
 //! Every case is a full run (its own directory under `<out>/<sweep>/`, with the outputs of a
 //! shear-app / tube-app run); cases run in parallel (`--jobs`, default 2). A sweep that is
 //! stopped resumes where it was: finished cases (a finished checkpoint) are read back, unfinished
-//! ones continue from their checkpoint. The table `<out>/<sweep>.csv` and the plot
+//! ones continue from their checkpoint. Shear-rate cases keep the strain per step and the total
+//! strain of the base scene (dt and end time scale with 1/γ̇). The table `<out>/<sweep>.csv` and the plot
 //! `<out>/<sweep>.png` are written at the end. The base scenes are the apps' embedded defaults
 //! (coarse meshes; the parameter set of every case is in the table); `--end-time` shortens every
 //! case.
@@ -74,7 +75,7 @@ fn cases(args: &Args) -> Result<Vec<Case>> {
             for v in args.values.clone().unwrap_or_else(|| vec![0.125, 0.5, 1.0, 3.0, 12.0, 24.0]) {
                 anyhow::ensure!(v > 0.0 && v.is_finite(), "--values: shear rates must be positive, got {v}");
                 let mut s = Scene::from_toml(SHEAR_SCENE)?;
-                s.flow.shear_rate_per_s = v;
+                at_shear_rate(&mut s, v);
                 s.title = format!("sweep shear rate {v} 1/s");
                 out.push(Case { label: format!("{v}"), value: v, scene: s });
             }
@@ -90,7 +91,7 @@ fn cases(args: &Args) -> Result<Vec<Case>> {
             .enumerate()
             {
                 let mut s = Scene::from_toml(SHEAR_SCENE)?;
-                s.flow.shear_rate_per_s = 2.5;
+                at_shear_rate(&mut s, 2.5);
                 s.cells.stiffness = stiff;
                 s.title = format!("sweep stiffness {name} at 2.5 1/s");
                 // plotted against the shear modulus relative to normal: 5, 1, 0.2
@@ -114,11 +115,26 @@ fn cases(args: &Args) -> Result<Vec<Case>> {
         if let Some(t) = args.end_time {
             anyhow::ensure!(t > 0.0 && t.is_finite(), "--end-time must be positive, got {t}");
             c.scene.time.end_s = t;
+            c.scene.time.dt_s = c.scene.time.dt_s.min(t);
             c.scene.time.average_from_s = c.scene.time.average_from_s.min(0.5 * t);
         }
         c.scene.validate().with_context(|| format!("case {}", c.label))?;
     }
     Ok(out)
+}
+
+/// Sets the shear rate and scales the time step, the end time and the averaging window by
+/// `γ̇_base / γ̇`, so that every case sees the same strain per step and the same total strain
+/// (4.8 for the default scene): a rouleau's µ_eff depends on how far it has turned, so cases at
+/// equal time but different strain are not comparable (measured with a fixed 1.6 s end: µ_eff/µ
+/// 2.05 at 0.125 1/s, strain 0.2, against 2.81 at 12 1/s, strain 19). Same number of steps and
+/// cost per case; the semi-implicit step is stable at any dt.
+fn at_shear_rate(s: &mut Scene, rate: f64) {
+    let k = s.flow.shear_rate_per_s / rate;
+    s.flow.shear_rate_per_s = rate;
+    s.time.dt_s *= k;
+    s.time.end_s *= k;
+    s.time.average_from_s *= k;
 }
 
 /// Runs (or resumes, or reads back) one case in `dir`.
