@@ -129,13 +129,20 @@ fn cases(args: &Args) -> Result<Vec<Case>> {
 /// equal time but different strain are not comparable (measured with a fixed 1.6 s end: µ_eff/µ
 /// 2.05 at 0.125 1/s, strain 0.2, against 2.81 at 12 1/s, strain 19). Same number of steps and
 /// cost per case; the semi-implicit step is stable at any dt.
+///
+/// The step is capped at [`MAX_DT_S`]: the implicit stiffness grows with dt (κ = α Δt G ψ), and
+/// at 0.125 1/s the scaled step (0.48 s, κ/µ ≈ 3e8) left the fluid factorization numerically
+/// singular (probe residual 1.4e-6); below the cap the case takes more steps.
 fn at_shear_rate(s: &mut Scene, rate: f64) {
     let k = s.flow.shear_rate_per_s / rate;
     s.flow.shear_rate_per_s = rate;
-    s.time.dt_s *= k;
+    s.time.dt_s = (s.time.dt_s * k).min(MAX_DT_S);
     s.time.end_s *= k;
     s.time.average_from_s *= k;
 }
+
+/// Largest step of a shear-rate case (s).
+const MAX_DT_S: f64 = 0.125;
 
 /// Runs (or resumes, or reads back) one case in `dir`.
 fn run_case(case: &Case, dir: &Path) -> Result<Summary> {
