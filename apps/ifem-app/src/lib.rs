@@ -61,6 +61,17 @@ fn parse_solver(s: &str) -> Result<SolverKind, String> {
     }
 }
 
+/// The names of the options given, from `(given, name)` pairs (for the `--resume` check).
+pub fn given(options: &[(bool, &'static str)]) -> Vec<&'static str> {
+    options.iter().filter_map(|&(g, name)| g.then_some(name)).collect()
+}
+
+/// Removes every cell of a scene (`--no-cells`: plasma only).
+pub fn remove_cells(s: &mut Scene) {
+    s.cells.place.clear();
+    s.cells.rouleau.clear();
+}
+
 /// Checks that an optional command-line value is positive and finite.
 pub fn positive(name: &str, v: Option<f64>, unit: &str) -> Result<()> {
     if let Some(v) = v {
@@ -99,20 +110,14 @@ impl CommonArgs {
 
     /// The common scene options given on the command line (not allowed with `--resume`).
     fn overrides(&self) -> Vec<&'static str> {
-        let mut v = Vec::new();
-        for (given, name) in [
+        given(&[
             (self.scene.is_some(), "--scene"),
             (self.out.is_some(), "--out"),
             (self.end_time.is_some(), "--end-time"),
             (self.dt.is_some(), "--dt"),
             (self.viscosity.is_some(), "--viscosity"),
             (self.overwrite, "--overwrite"),
-        ] {
-            if given {
-                v.push(name);
-            }
-        }
-        v
+        ])
     }
 }
 

@@ -39,15 +39,12 @@ struct Args {
 
 impl Args {
     fn overrides(&self) -> Vec<&'static str> {
-        [
+        ifem_app::given(&[
             (self.shear_rate.is_some(), "--shear-rate"),
             (self.elements.is_some(), "--elements"),
             (self.band_refinement.is_some(), "--band-refinement"),
             (self.no_cells, "--no-cells"),
-        ]
-        .into_iter()
-        .filter_map(|(given, name)| given.then_some(name))
-        .collect()
+        ])
     }
 
     fn scene(&self) -> Result<Scene> {
@@ -71,8 +68,7 @@ impl Args {
             s.flow.shear_rate_per_s = v;
         }
         if self.no_cells {
-            s.cells.place.clear();
-            s.cells.rouleau.clear();
+            ifem_app::remove_cells(&mut s);
         }
         Ok(s)
     }

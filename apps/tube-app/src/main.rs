@@ -50,15 +50,12 @@ fn parse_drive(s: &str) -> Result<TubeDrive, String> {
 
 impl Args {
     fn overrides(&self) -> Vec<&'static str> {
-        [
+        ifem_app::given(&[
             (self.mean_velocity.is_some(), "--mean-velocity"),
             (self.drive.is_some(), "--drive"),
             (self.axial_elements.is_some(), "--axial-elements"),
             (self.no_cells, "--no-cells"),
-        ]
-        .into_iter()
-        .filter_map(|(given, name)| given.then_some(name))
-        .collect()
+        ])
     }
 
     fn scene(&self) -> Result<Scene> {
@@ -78,8 +75,7 @@ impl Args {
             tube.axial_elements = n;
         }
         if self.no_cells {
-            s.cells.place.clear();
-            s.cells.rouleau.clear();
+            ifem_app::remove_cells(&mut s);
         }
         Ok(s)
     }

@@ -48,7 +48,7 @@ use ifem_rkpm::solid::Parallelism;
 use crate::CoreError;
 use crate::cells::{CellModel, Placement};
 pub use crate::geometry::ShearBox;
-use crate::geometry::{Geometry, TubeDrive, cell_free_layer, radial_average_distance};
+use crate::geometry::{Geometry, TubeDrive, cell_free_layer, check_positive, radial_average_distance};
 use crate::transfer::{FluidCloud, SUPPORT_FACTOR, Transfer, node_extents};
 
 /// Smallest relative tolerance of the iterative fluid solver when cells stiffen the operator.
@@ -303,14 +303,6 @@ struct Forces {
     adhesion_energy: f64,
     elastic_energy: f64,
     tractions: Vec<[f64; 3]>,
-}
-
-fn check_positive(field: &str, v: f64, unit: &str) -> Result<(), CoreError> {
-    if v > 0.0 && v.is_finite() {
-        Ok(())
-    } else {
-        Err(CoreError::invalid(field, format!("must be positive and finite ({unit}), got {v}")))
-    }
 }
 
 impl Simulation {

@@ -136,7 +136,7 @@ impl From<Tube> for Geometry {
     }
 }
 
-fn check_positive(field: &str, v: f64, unit: &str) -> Result<(), CoreError> {
+pub(crate) fn check_positive(field: &str, v: f64, unit: &str) -> Result<(), CoreError> {
     if v > 0.0 && v.is_finite() {
         Ok(())
     } else {
