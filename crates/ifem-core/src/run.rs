@@ -518,29 +518,30 @@ impl Run {
                     Geometry::Shear(_) => ("mu_eff.png", "µ_eff (Pa·s)"),
                     Geometry::Tube(_) => ("mu_app.png", "µ_app (Pa·s)"),
                 };
-                plot::line_plot(
-                    &dir.join(file),
-                    &format!("{}: {}", self.sim.geometry.observable_name(), self.scene.title),
-                    "t (s)",
-                    label,
-                    &self.state.mu_history,
-                )?;
-                if !self.state.radial_history.is_empty() {
-                    plot::line_plot(
-                        &dir.join("radial_distance.png"),
-                        &format!("radial average distance of the cells (Fig. 20a): {}", self.scene.title),
-                        "t (s)",
+                let title = &self.scene.title;
+                let plots = [
+                    (
+                        file,
+                        format!("{}: {title}", self.sim.geometry.observable_name()),
+                        label,
+                        &self.state.mu_history,
+                    ),
+                    (
+                        "radial_distance.png",
+                        format!("radial average distance of the cells (Fig. 20a): {title}"),
                         "distance from the axis (µm)",
                         &self.state.radial_history,
-                    )?;
+                    ),
+                    (
+                        "adhesion_energy.png",
+                        format!("adhesion energy: {title}"),
+                        "E_ad (aJ)",
+                        &self.state.adhesion_history,
+                    ),
+                ];
+                for (name, caption, y, series) in plots.iter().filter(|p| !p.3.is_empty()) {
+                    plot::line_plot(&dir.join(name), caption, "t (s)", y, series)?;
                 }
-                plot::line_plot(
-                    &dir.join("adhesion_energy.png"),
-                    &format!("adhesion energy: {}", self.scene.title),
-                    "t (s)",
-                    "E_ad (aJ)",
-                    &self.state.adhesion_history,
-                )?;
             }
             let path = dir.join("summary.json");
             let text =
