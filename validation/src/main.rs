@@ -1,8 +1,10 @@
 //! Validation report: each case against an analytic solution, with reference, measured value,
 //! tolerance and PASS/FAIL, written to `validation/report/` (markdown + JSON).
 //!
-//! `cargo run --release -p validation [-- --quick] [--out DIR]`. This first version holds the fluid
-//! cases (issue [fluid]); the coupled scenes join it with the immersed coupling.
+//! `cargo run --release -p validation [-- --quick] [--out DIR]`: the analytic fluid cases, the RK
+//! reproducing conditions, the Morse fit, Einstein's dilute suspension ([`cells`]).
+
+mod cells;
 
 use std::f64::consts::PI;
 use std::fmt::Write as _;
@@ -20,15 +22,23 @@ use ifem_fluid::{
 };
 use serde::Serialize;
 
+/// One validation case: reference, measured value, tolerance, verdict.
 #[derive(Debug, Serialize)]
-struct Case {
-    name: String,
-    quantity: String,
-    reference: String,
-    measured: f64,
-    tolerance: String,
-    pass: bool,
-    detail: String,
+pub struct Case {
+    /// What is computed, on which mesh.
+    pub name: String,
+    /// The compared quantity, with units.
+    pub quantity: String,
+    /// The reference value and its source.
+    pub reference: String,
+    /// The measured value.
+    pub measured: f64,
+    /// The tolerance, in words.
+    pub tolerance: String,
+    /// Within tolerance.
+    pub pass: bool,
+    /// Everything else a reader needs (meshes, errors, orders, parameter set).
+    pub detail: String,
 }
 
 fn sci(v: &[f64]) -> String {
@@ -236,6 +246,9 @@ fn main() -> Result<()> {
     cases.extend(pipe_poiseuille(quick)?);
     cases.push(kovasznay(20.0, quick)?);
     cases.push(kovasznay(40.0, quick)?);
+    cases.extend(cells::rk_reproducing()?);
+    cases.extend(cells::morse_fit()?);
+    cases.extend(cells::einstein(quick)?);
     let seconds = t0.elapsed().as_secs_f64();
     let mut md = String::new();
     writeln!(md, "# Validation report\n")?;

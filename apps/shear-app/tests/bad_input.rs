@@ -151,7 +151,7 @@ fn resume_with_scene_options() {
 
 #[test]
 fn divergence_mid_run_writes_the_last_good_state() {
-    // α fixed far below the stable value: the stability number is ~35 (> 2), the cell blows up
+    // α fixed far below the stable value: the stability number is ~30 (> 2), the cell blows up
     let unstable = BASE.replace(
         "end_s = 0.1",
         "end_s = 0.4\nintegrator = \"semi-implicit\"\nstiffening = 0.02\nadapt_stiffening = false",

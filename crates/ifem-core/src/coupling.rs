@@ -13,21 +13,33 @@
 //! ~1e-9 s (DESIGN §5); with `B = A` (the plain Stokes operator) the step is stable only if
 //! `λ_max(Δt A⁻¹ K_f) < 2`, `K_f = Wᵀ K W` the solid stiffness seen by the fluid: Δt ≲ 1e-8 s.
 //!
-//! **Semi-implicit step.** `B = A + K̃`, `K̃ = Σ_e κ_e ∫_e 2ε(w):ε(u)` with `κ_e = α Δt G ψ_e`:
-//! the linearized elastic stress increment `Δt G 2ε(u)` of the solid, smeared over the elements
-//! its particles talk to (ψ_e = particle volume per element volume, distributed with the
-//! transfer weights; G = 2(C1 + C2), the small-strain shear modulus of eq. 2). For the linear
-//! problem the amplification of the solid state in the energy norm `‖x‖_K` is
+//! **Semi-implicit step.** `B = A + K̃`, `K̃ ≥ Δt K_f` in the sense of quadratic forms. For the
+//! linear problem the amplification of the solid state in the energy norm `‖x‖_K` is
 //! `I − Δt K^{1/2} W B⁻¹ Wᵀ K^{1/2}`, so the step is stable, for any Δt and stiffness, when
-//! `λ_max(Δt B⁻¹ K_f) < 2`. Because every element touching a node that a particle interpolates
-//! from gets a share of κ, a velocity field that `K̃` leaves free (rigid on those elements) is
-//! interpolated rigidly (RK transfer reproduces linear fields) and costs no elastic energy:
-//! `null K̃ ⊆ null K_f`, so a finite α suffices. The step measures
-//! `λ = λ_max(Δt B⁻¹ K_f)` by power iteration (one Stokes solve per iteration, elastic tangent
-//! and aggregation Jacobian included) at the start and every `stability_check_every` steps and
-//! raises α until `λ ≤ 1`. Rigid motions are not touched by `K̃`; the price is an extra
-//! (Kelvin–Voigt-like) damping of the cell's own deformation, which at the paper's stiffness
-//! relaxes in ~1e-9 s anyway. Cost: one refactorization of `B` (same pattern) and one solve per step.
+//! `λ_max(Δt B⁻¹ K_f) < 2`. Two forms of `K̃` ([`StiffeningForm`]):
+//!
+//! * **Rigid tie** (default with the direct solver): each cell gets six extra unknowns, its rigid
+//!   velocity `(V, Ω)`, and `K̃ = α Δt Σ_p d_p |(W u)_p − V − Ω × r_p|²` ([`ifem_fluid::tie`]),
+//!   `d_p = Σ_q ‖K_pq‖_F` the row sums of the cell's elastic tangent. Cauchy–Schwarz gives
+//!   `sᵀ K s ≤ Σ_p d_p |s_p|²`, and `K` ignores rigid motions, so `Δt K_f ≤ K̃/α`: the step is
+//!   stable at α = 1 (measured λ ≈ 0.60 for a hardened sphere) and only velocities whose
+//!   interpolation *at the particles* is non-rigid are stiffened. Einstein's check (one rigid
+//!   sphere, r = 3 µm, uniform meshes h = 1.5, 1, 0.75 µm): the effective radius is
+//!   r + 1.1 h on every mesh and the extrapolated intrinsic viscosity is 2.55 (Einstein 2.5).
+//! * **Element viscosity** (with the iterative solver, whose preconditioner knows no extra
+//!   unknowns): `K̃ = Σ_e κ_e ∫_e 2ε(w):ε(u)`, `κ_e = α Δt G ψ_e` (ψ_e = particle volume per
+//!   element volume, spread with the transfer weights over every element touching a node a
+//!   particle interpolates from; G = 2(C1 + C2), eq. 2), so `null K̃ ⊆ null K_f`. Its price: that
+//!   whole fringe (transfer support + one element) moves rigidly, and the effective cell is
+//!   r + 2.8 h (Einstein's coefficient 35, 18, 12 on the meshes above).
+//!
+//! The step measures `λ = λ_max(Δt B⁻¹ K_f)` by power iteration (one Stokes solve per iteration,
+//! elastic tangent and aggregation Jacobian included — the bound above does not cover
+//! aggregation) at the start and every `stability_check_every` steps and raises α until `λ ≤ 1`.
+//! Rigid motions are not touched by `K̃`; the price is an extra (Kelvin–Voigt-like) damping of
+//! the cell's own deformation, which at the paper's stiffness relaxes in ~1e-9 s anyway. Cost:
+//! one factorization of `B` per step (the tie's pattern follows the particles, so a new symbolic
+//! analysis too) and one solve.
 //!
 //! **Explicit step** (`B = A`, factored once): the stable step `2/λ_max(A⁻¹ K_f)` is measured the
 //! same way; a larger Δt is split into sub-steps, or refused when more than `max_substeps` are needed.
@@ -41,6 +53,7 @@ use serde::{Deserialize, Serialize};
 
 use ifem_aggregation::{Morse, Surface, SurfaceForceOptions, SurfaceInteraction};
 use ifem_fluid::deflation::RigidGroup;
+use ifem_fluid::tie::{RigidTie, TiePoint};
 use ifem_fluid::{FlowField, FluidParams, SolverOptions, StokesFlow};
 use ifem_rkpm::material::MooneyRivlin;
 use ifem_rkpm::solid::Parallelism;
@@ -84,6 +97,24 @@ pub struct StepOptions {
     /// Largest |V/V0 − 1| of any cell before the run stops as diverged (DESIGN §8: never continue
     /// with garbage).
     pub max_volume_drift: f64,
+    /// Form of the semi-implicit stiffness.
+    pub form: StiffeningForm,
+}
+
+/// The form of the semi-implicit stiffness `K̃` (module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum StiffeningForm {
+    /// The rigid tie with the direct fluid solver, the element viscosity with the iterative one.
+    #[default]
+    Auto,
+    /// Particle velocities tied to each cell's rigid motion, `Δt (I − P) W` penalized with the
+    /// row-sum bound of the elastic tangent (needs the direct solver).
+    RigidTie,
+    /// κ_e = α Δt G ψ_e on every element the particles' supports touch: the whole fringe
+    /// (transfer support + one element) moves rigidly, so the effective cell is larger by about
+    /// 2.8 elements (measured: Einstein's coefficient 12–35 instead of 2.5).
+    ElementViscosity,
 }
 
 impl Default for StepOptions {
@@ -97,6 +128,7 @@ impl Default for StepOptions {
             max_substeps: 1000,
             adapt_stiffening: true,
             max_volume_drift: 0.05,
+            form: StiffeningForm::Auto,
         }
     }
 }
@@ -236,6 +268,12 @@ pub struct Simulation {
     element_volume: Vec<f64>,
     initial_volumes: Vec<f64>,
     alpha: f64,
+    /// Rigid tie in use (resolved [`StiffeningForm`]).
+    tied: bool,
+    /// Row sums `d_p = Σ_q ‖K_pq‖_F` of the reference cell's elastic tangent (pN/µm):
+    /// `vᵀ K v ≤ Σ_p d_p |v_p|²` (Cauchy–Schwarz), so the tie `α Δt d_p` bounds `Δt K` and the
+    /// step is stable for α ≥ 1 (module docs).
+    tie_stiffness: Vec<f64>,
     explicit_substeps: Option<usize>,
     last_lambda: Option<f64>,
     plain_field: Option<FlowField>,
@@ -344,6 +382,8 @@ impl Simulation {
             element_volume: Vec::new(),
             initial_volumes: Vec::new(),
             alpha: options.stiffening,
+            tied: false,
+            tie_stiffness: Vec::new(),
             explicit_substeps: None,
             last_lambda: None,
             plain_field: None,
@@ -416,6 +456,24 @@ impl Simulation {
                     tethers.push(Tether { particle: c * n + i, anchor: *p, stiffness: k });
                 }
             }
+        }
+        let direct = sim.flow.linear_solver().is_direct();
+        sim.tied = match sim.options.form {
+            StiffeningForm::Auto => direct && elasticity,
+            StiffeningForm::RigidTie if !direct => {
+                return Err(CoreError::invalid(
+                    "time.stiffening_form",
+                    "rigid-tie needs the direct fluid solver; use element-viscosity with the iterative one",
+                ));
+            }
+            StiffeningForm::RigidTie => elasticity,
+            StiffeningForm::ElementViscosity => false,
+        };
+        if sim.tied {
+            let tangent = model.solid.tangent(&material, &positions[0], Parallelism::Rayon)?;
+            sim.tie_stiffness = (0..tangent.n_rows())
+                .map(|i| (tangent.row_ptr[i]..tangent.row_ptr[i + 1]).map(|b| tangent.blocks[b].norm()).sum())
+                .collect();
         }
         sim.cells = Some(CellSet { model, material, positions, elasticity, buoyancy, tethers });
         if let Some((morse, cutoff)) = aggregation {
@@ -620,10 +678,38 @@ impl Simulation {
             .collect()
     }
 
+    /// The rigid tie of a step of length `h`: every particle to its cell's rigid motion about
+    /// the cell centre, stiffness `k_p = α h d_p`.
+    fn rigid_tie(&self, t: &Transfer, h: f64) -> RigidTie {
+        let cells = self.cells.as_ref().expect("cells");
+        let n = cells.model.n_nodes();
+        let mut points = Vec::with_capacity(n * cells.positions.len());
+        for (c, x) in cells.positions.iter().enumerate() {
+            let centre = cells.model.center(x);
+            for (i, p) in x.iter().enumerate() {
+                let r = p - centre;
+                let row = t.w.outer_view(c * n + i).expect("row");
+                points.push(TiePoint {
+                    body: c,
+                    arm: [r.x, r.y, r.z],
+                    stiffness: self.alpha * h * self.tie_stiffness[i],
+                    weights: row.iter().map(|(j, &w)| (j, w)).collect(),
+                });
+            }
+        }
+        RigidTie { bodies: cells.positions.len(), points }
+    }
+
     /// Sets the implicit terms of a step of length `h` at transfer `t`.
     fn set_implicit_terms(&mut self, t: &Transfer, h: f64) -> Result<(), CoreError> {
-        let kappa = self.stiffening(t, h);
         let drag = self.tether_drag(t, h);
+        if self.tied {
+            let tie = self.rigid_tie(t, h);
+            self.flow.set_added_terms_tied(&drag, &tie)?;
+            self.counters.factorizations += 1;
+            return Ok(());
+        }
+        let kappa = self.stiffening(t, h);
         let groups = self.rigid_groups(t);
         self.flow.set_added_terms_with_groups(&kappa, &drag, &groups)?;
         self.counters.factorizations += 1;
@@ -753,6 +839,16 @@ impl Simulation {
         self.stiff_spectral_radius(&t, self.options.dt)
     }
 
+    /// Why a step can blow up, when the last stability number says it must.
+    fn unstable(&self) -> Option<String> {
+        self.last_lambda.filter(|l| *l >= 2.0).map(|l| {
+            format!(
+                "the coupling is unstable (stability number {l:.3} ≥ 2 at α = {:.3}); raise time.stiffening or leave adapt_stiffening on",
+                self.alpha
+            )
+        })
+    }
+
     /// Advances one step of Δt (explicit mode: in sub-steps).
     pub fn step(&mut self) -> Result<StepReport, CoreError> {
         if self.cells.is_none() {
@@ -803,7 +899,15 @@ impl Simulation {
         };
         let mut last = None;
         for _ in 0..substeps {
-            last = Some(self.substep(h, check_due)?);
+            last = Some(self.substep(h, check_due).map_err(|e| match (&e, self.unstable()) {
+                // a cell torn inside out by an unstable step: say why
+                (CoreError::Rkpm(_), Some(why)) => CoreError::Diverged {
+                    step: self.steps + 1,
+                    time: self.time,
+                    cause: format!("{e}: {why}"),
+                },
+                _ => e,
+            })?);
         }
         let Substep { mu, flow_rate, adhesion, elastic, spins, fields } =
             last.expect("at least one sub-step");
@@ -823,13 +927,7 @@ impl Simulation {
                     "cell {c} changed its volume by {:+.2} % (bound {} %): {}",
                     100.0 * (v - 1.0),
                     100.0 * self.options.max_volume_drift,
-                    match self.last_lambda {
-                        Some(l) if l >= 2.0 => format!(
-                            "the coupling is unstable (stability number {l:.3} ≥ 2 at α = {:.3}); raise time.stiffening or leave adapt_stiffening on",
-                            self.alpha
-                        ),
-                        _ => "a cell closer to a wall or another cell than the transfer support (1.6 fluid elements) is torn by the flow there; refine the mesh or move the cell".into(),
-                    }
+                    self.unstable().unwrap_or_else(|| "a cell closer to a wall or another cell than the transfer support (1.6 fluid elements) is torn by the flow there; refine the mesh or move the cell".into())
                 ),
             });
         }

@@ -24,7 +24,7 @@ use ifem_rkpm::material::{MooneyRivlin, Stiffness};
 
 use crate::CoreError;
 use crate::cells::Placement;
-use crate::coupling::{Integrator, ShearBox, StepOptions};
+use crate::coupling::{Integrator, ShearBox, StepOptions, StiffeningForm};
 use crate::geometry::{Geometry, Tube, TubeDrive};
 
 /// A complete scene.
@@ -165,6 +165,9 @@ pub struct Time {
     pub adapt_stiffening: bool,
     /// Largest allowed |V/V₀ − 1| of any cell before the run stops as diverged. Default 0.05.
     pub max_volume_drift: f64,
+    /// Form of the semi-implicit stiffness: "auto" (default: rigid tie with the direct solver),
+    /// "rigid-tie" or "element-viscosity" ([`crate::coupling::StiffeningForm`]).
+    pub stiffening_form: StiffeningForm,
 }
 
 impl Default for Time {
@@ -179,6 +182,7 @@ impl Default for Time {
             stiffening: 1.0,
             adapt_stiffening: true,
             max_volume_drift: 0.05,
+            stiffening_form: StiffeningForm::Auto,
         }
     }
 }
@@ -228,6 +232,8 @@ impl Default for Rouleau {
 pub struct Cells {
     /// Cell radius R0 (µm). Default 5 (paper: D = 10 µm).
     pub radius_um: f64,
+    /// Outer shape: "biconcave" (Evans–Fung, eq. 1; default) or "sphere" (Einstein's check, eq. 21).
+    pub shape: ShapeName,
     /// Particles per cell (target). Default 1743 (paper Table 1).
     pub nodes: usize,
     /// Membrane shell thickness (µm). Default 0.2 (the paper does not state it; DESIGN §4).
@@ -250,6 +256,7 @@ impl Default for Cells {
     fn default() -> Self {
         Self {
             radius_um: 5.0,
+            shape: ShapeName::Biconcave,
             nodes: 1743,
             thickness_um: 0.2,
             stiffness: StiffnessName::Normal,
@@ -260,6 +267,16 @@ impl Default for Cells {
             rouleau: Vec::new(),
         }
     }
+}
+
+/// Cell shape names.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ShapeName {
+    /// The Evans–Fung biconcave disc (paper eq. 1).
+    Biconcave,
+    /// A sphere of radius R0.
+    Sphere,
 }
 
 /// Stiffness preset names.
@@ -606,7 +623,10 @@ impl Scene {
     /// The membrane parameters of every cell.
     pub fn membrane(&self) -> Result<MembraneParams, CoreError> {
         Ok(MembraneParams {
-            shape: EvansFung::new(self.cells.radius_um)?,
+            shape: match self.cells.shape {
+                ShapeName::Biconcave => EvansFung::new(self.cells.radius_um)?,
+                ShapeName::Sphere => EvansFung::sphere(self.cells.radius_um)?,
+            },
             thickness: self.cells.thickness_um,
             target_nodes: self.cells.nodes,
             ..Default::default()
@@ -674,6 +694,7 @@ impl Scene {
             stiffening: self.time.stiffening,
             adapt_stiffening: self.time.adapt_stiffening,
             max_volume_drift: self.time.max_volume_drift,
+            form: self.time.stiffening_form,
             ..Default::default()
         }
     }

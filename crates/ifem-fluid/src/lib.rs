@@ -42,6 +42,7 @@ pub mod observables;
 pub mod problem;
 pub mod solver;
 pub mod stabilization;
+pub mod tie;
 
 pub use bc::{BoundaryConditions, Dirichlet, Periodic, PressureReference, VelocityValue};
 pub use error::{FluidError, Result};

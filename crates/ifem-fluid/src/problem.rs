@@ -2,6 +2,7 @@
 //! and Navier–Stokes by Newton–Raphson.
 
 use ifem_linalg::CsMat;
+use ifem_linalg::direct::{DirectOptions, FactorKind};
 
 use crate::FluidError;
 use crate::assembly::{Matrices, Pattern, Residual, State, assemble};
@@ -11,6 +12,7 @@ use crate::formulation::Physics;
 use crate::mesh::{Mesh, check_quality};
 use crate::observables;
 use crate::solver::{Context, LinearSolver, SolveStats, SolverOptions};
+use crate::tie::RigidTie;
 
 /// Plasma properties and time integration (internal units, DESIGN §3).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -150,6 +152,30 @@ pub struct StokesFlow {
     /// Operator and `r0` without any added viscosity (kept once one is set).
     base: Option<(Matrices, Residual)>,
     warm: Vec<f64>,
+    /// The augmented operator and its factorization while a rigid tie is set.
+    tied: Option<Tied>,
+}
+
+/// Iterative refinement steps of a tied solve (it stops early at a relative residual of 1e-13):
+/// the tie's contrast leaves the factorization a few digits short (measured on the default
+/// shear scene: probe residual 1.1e-6 after two steps).
+const TIED_REFINEMENT_STEPS: usize = 8;
+
+/// Probe tolerance of a tied factorization. The tie's stiffness (the row-sum bound of a
+/// membrane's elastic tangent, ~1e9 times the plasma's viscous scale at the paper's stiffness)
+/// puts the round-off floor of the relative residual near 1e-6 (measured: the default shear
+/// scene stagnates at 1.0e-6 whatever the refinement), so singularity is judged at 1e-4.
+const TIED_PROBE_TOL: f64 = 1e-4;
+
+/// A factored operator augmented by a [`RigidTie`].
+#[derive(Debug)]
+struct Tied {
+    matrix: CsMat<f64>,
+    solver: ifem_linalg::DirectSolver,
+    /// Body velocities (V, Ω per body) of the last solve.
+    bodies: Vec<f64>,
+    /// Symmetric scaling `S` of all unknowns (the extra ones include [`RigidTie::augment`]'s).
+    scale: Vec<f64>,
 }
 
 impl StokesFlow {
@@ -201,7 +227,7 @@ impl StokesFlow {
         let symmetric = dt.is_none();
         let ctx = Context { mesh: &disc.mesh, dofs: &disc.dofs, viscosity: params.viscosity };
         let solver = LinearSolver::new(&matrices.k_ff, symmetric, opts, ctx)?;
-        Ok(Self { warm: zero, disc, physics, matrices, solver, r0, base: None })
+        Ok(Self { warm: zero, disc, physics, matrices, solver, r0, base: None, tied: None })
     }
 
     /// Replaces the element-wise added viscosity (Pa·s) in the symmetric-gradient form
@@ -261,9 +287,59 @@ impl StokesFlow {
             &mut self.r0,
         );
         crate::assembly::add_nodal_drag(&self.disc.dofs, drag, &mut self.matrices, &mut self.r0);
+        self.tied = None;
         let ctx = Context { mesh: &self.disc.mesh, dofs: &self.disc.dofs, viscosity: self.physics.viscosity };
         self.solver.update(&self.matrices.k_ff, ctx)?;
         self.solver.set_rigid_groups(&self.matrices.k_ff, &self.disc.dofs, groups)
+    }
+
+    /// The plain operator plus a lumped nodal drag and a [`RigidTie`] (extra unknowns: the body
+    /// velocities), factored directly (LDLᵀ for steady Stokes, LU otherwise; new symbolic
+    /// analysis, since the tie's pattern follows the points). Solves after this call use it, until
+    /// the next `set_added_terms*` call.
+    pub fn set_added_terms_tied(&mut self, drag: &[(usize, f64)], tie: &RigidTie) -> Result<(), FluidError> {
+        tie.validate(&self.disc.dofs, self.disc.mesh.n_nodes())?;
+        self.set_added_terms(&[], drag)?;
+        let (mut matrix, body_scale) = tie.augment(&self.matrices.k_ff, &self.disc.dofs);
+        // symmetric diagonal scaling of the whole system: the tie puts a contrast of ~1e10
+        // between the stiff rows and the plain fluid's, and the pivot test is relative to the
+        // largest pivot (measured: a rigid hardened sphere's tie fails it unscaled)
+        let n = matrix.rows();
+        let mut diag = vec![0.0; n];
+        for (v, (r, c)) in matrix.iter() {
+            if r == c {
+                diag[r] += *v;
+            }
+        }
+        let scale: Vec<f64> =
+            diag.iter().map(|&d| if d != 0.0 { 1.0 / d.abs().sqrt() } else { 1.0 }).collect();
+        let outer_is_row = matrix.is_csr();
+        for (o, mut vec) in matrix.outer_iterator_mut().enumerate() {
+            for (i, v) in vec.iter_mut() {
+                let (r, c) = if outer_is_row { (o, i) } else { (i, o) };
+                *v *= scale[r] * scale[c];
+            }
+        }
+        let kind = if self.physics.dt.is_none() { FactorKind::Ldlt } else { FactorKind::Lu };
+        let opts = DirectOptions {
+            probe_refinement_steps: TIED_REFINEMENT_STEPS,
+            probe_residual_tol: TIED_PROBE_TOL,
+            ..Default::default()
+        };
+        let solver = ifem_linalg::DirectSolver::new(&matrix, kind, opts)?;
+        let n_free = self.disc.dofs.n_free;
+        let total: Vec<f64> = scale
+            .iter()
+            .enumerate()
+            .map(|(i, s)| if i < n_free { *s } else { s * body_scale[i - n_free] })
+            .collect();
+        self.tied = Some(Tied { matrix, solver, bodies: vec![0.0; tie.extra_unknowns()], scale: total });
+        Ok(())
+    }
+
+    /// Body velocities `[V, Ω]` (µm/s, 1/s) of the last solve with a rigid tie, body by body.
+    pub fn tied_body_velocities(&self) -> Option<&[f64]> {
+        self.tied.as_ref().map(|t| t.bodies.as_slice())
     }
 
     /// The solved operator `K_ff`.
@@ -320,7 +396,28 @@ impl StokesFlow {
         let (bf, bx) = self.disc.split_loads(loads)?;
         let rhs: Vec<f64> = bf.iter().zip(&r.r_free).map(|(b, r)| b - r).collect();
         let mut x = self.warm.clone();
-        let stats = self.solver.solve(&self.matrices.k_ff, &rhs, &mut x)?;
+        let stats = match &mut self.tied {
+            None => self.solver.solve(&self.matrices.k_ff, &rhs, &mut x)?,
+            Some(tied) => {
+                // scaled system S A S y = S b, x = S y
+                let n = rhs.len();
+                let mut xa = rhs;
+                xa.resize(tied.matrix.rows(), 0.0);
+                for (v, s) in xa.iter_mut().zip(&tied.scale) {
+                    *v *= s;
+                }
+                let rel = tied.solver.solve_refined(&tied.matrix, &mut xa, TIED_REFINEMENT_STEPS)?;
+                for (v, s) in xa.iter_mut().zip(&tied.scale) {
+                    *v *= s;
+                }
+                if xa.iter().any(|v| !v.is_finite()) {
+                    return Err(FluidError::NonFinite { what: "linear solution" });
+                }
+                tied.bodies.copy_from_slice(&xa[n..]);
+                x.copy_from_slice(&xa[..n]);
+                crate::solver::SolveStats { iterations: 0, relative_residual: Some(rel) }
+            }
+        };
         self.warm.clone_from(&x);
         // reaction R_x = K_x [x; 0] + r_x0 − b_x
         let mut all = vec![0.0; NDOF * self.disc.mesh.n_nodes()];

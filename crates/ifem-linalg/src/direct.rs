@@ -54,9 +54,6 @@ pub enum FactorKind {
     Lu,
 }
 
-/// Refinement steps the probe solve may take before its residual is judged.
-const PROBE_REFINEMENT_STEPS: usize = 2;
-
 /// Options of a [`DirectSolver`].
 #[derive(Debug, Clone)]
 
@@ -81,6 +78,9 @@ pub struct DirectOptions {
     /// Force the supernodal (true) or simplicial (false) variant; `None` lets faer
     /// choose from the flop count.
     pub supernodal: Option<bool>,
+    /// Refinement steps the probe solve may take before its residual is judged (default 2;
+    /// more for operators whose contrast costs the factorization digits).
+    pub probe_refinement_steps: usize,
 }
 
 impl Default for DirectOptions {
@@ -92,6 +92,7 @@ impl Default for DirectOptions {
             pivot_rel_tol: 1e-13,
             probe_residual_tol: 1e-6,
             supernodal: None,
+            probe_refinement_steps: 2,
         }
     }
 }
@@ -405,7 +406,7 @@ impl DirectSolver {
             })
             .collect();
         let mut x = b.clone();
-        let rel = self.solve_refined(a, &mut x, PROBE_REFINEMENT_STEPS)?;
+        let rel = self.solve_refined(a, &mut x, self.opts.probe_refinement_steps)?;
         self.stats.probe_residual = Some(rel);
         if !rel.is_finite() {
             return Err(LinalgError::SingularFactor);

@@ -25,6 +25,9 @@ pub struct EvansFung {
 /// Evans–Fung coefficients (a0, a1, a2) with the sign of a2 corrected (DESIGN §4).
 pub const EVANS_FUNG_COEFFICIENTS: [f64; 3] = [0.207, 2.002, -1.122];
 
+/// Coefficients that turn the profile into a sphere of radius R0.
+pub const SPHERE_COEFFICIENTS: [f64; 3] = [2.0, 0.0, 0.0];
+
 impl EvansFung {
     /// The Evans–Fung cell of radius `radius` µm (finite, > 0).
     pub fn new(radius: f64) -> Result<Self> {
@@ -32,6 +35,12 @@ impl EvansFung {
             return Err(invalid("radius", format!("cell radius must be finite and > 0 µm, got {radius}")));
         }
         Ok(EvansFung { radius, coefficients: EVANS_FUNG_COEFFICIENTS })
+    }
+
+    /// A sphere of radius `radius` µm: the same family with g ≡ 2 (a0 = 2, a1 = a2 = 0), so
+    /// z = R0 cos t, r = R0 sin t. Used for Einstein's dilute-suspension check (paper eq. 21).
+    pub fn sphere(radius: f64) -> Result<Self> {
+        Ok(EvansFung { coefficients: SPHERE_COEFFICIENTS, ..Self::new(radius)? })
     }
 
     /// The paper's cell, R0 = 5 µm.
@@ -152,6 +161,16 @@ mod tests {
         let wrong = EvansFung { coefficients: [0.207, 2.002, 1.122], ..c };
         assert!((wrong.volume() / 94.1 - 1.0).abs() > 0.2);
         assert!(EvansFung::new(-1.0).is_err());
+    }
+
+    #[test]
+    fn sphere_coefficients_give_a_sphere() {
+        let s = EvansFung::sphere(3.0).unwrap();
+        let v = 4.0 / 3.0 * std::f64::consts::PI * 27.0;
+        assert!((s.volume() / v - 1.0).abs() < 1e-6, "V = {} vs {v}", s.volume());
+        assert!((s.area() / (4.0 * std::f64::consts::PI * 9.0) - 1.0).abs() < 1e-6, "A = {}", s.area());
+        assert!((s.half_thickness(1.8) - (9.0f64 - 1.8 * 1.8).sqrt()).abs() < 1e-12);
+        assert!(EvansFung::sphere(0.0).is_err());
     }
 
     #[test]

@@ -1,0 +1,174 @@
+//! A penalty tie of interpolated fluid velocities to rigid-body velocities: the rigid limit of a
+//! stiff immersed solid, added to the Stokes operator as extra unknowns.
+//!
+//! Each tie point `p` of body `b` has interpolation weights `w_pj` onto mesh nodes, an arm
+//! `r_p` from the body's reference point and a stiffness `k_p` (pN·s/µm). With the body's
+//! translation `V_b` and angular velocity `Ω_b` as six extra unknowns, the tie adds the energy
+//!
+//! `E = ½ Σ_p k_p |Σ_j w_pj u_j − (V_b + Ω_b × r_p)|²`
+//!
+//! to the Stokes functional. Minimized over `V, Ω` it is `½ Σ_b |(I − P_b) W u|²_k`, P_b the
+//! k-orthogonal projection on the body's rigid motions: velocities whose interpolation at the
+//! points is rigid cost nothing, whatever they do between the points. The augmented system stays
+//! sparse (six rows per body couple to the nodes its points interpolate from) and symmetric.
+
+use sprs::{CsMat, TriMat};
+
+use crate::dofmap::{Dof, DofMap};
+use crate::error::FluidError;
+
+/// One tied point.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TiePoint {
+    /// Body index (< [`RigidTie::bodies`]).
+    pub body: usize,
+    /// Arm `r_p` (µm) from the body's reference point.
+    pub arm: [f64; 3],
+    /// Penalty stiffness `k_p` (pN·s/µm, i.e. force per velocity), ≥ 0.
+    pub stiffness: f64,
+    /// Interpolation weights `(mesh node, w_pj)`.
+    pub weights: Vec<(usize, f64)>,
+}
+
+/// The tie of a set of points to rigid bodies.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct RigidTie {
+    /// Number of bodies (six extra unknowns each: V then Ω).
+    pub bodies: usize,
+    /// Tied points.
+    pub points: Vec<TiePoint>,
+}
+
+/// `M` with `(Ω × r)_a = Σ_c M_ac Ω_c`, i.e. `M = −[r]×`.
+fn arm_matrix(r: [f64; 3]) -> [[f64; 3]; 3] {
+    [[0.0, r[2], -r[1]], [-r[2], 0.0, r[0]], [r[1], -r[0], 0.0]]
+}
+
+impl RigidTie {
+    /// Extra unknowns of the augmented system.
+    pub fn extra_unknowns(&self) -> usize {
+        6 * self.bodies
+    }
+
+    /// Checks the points against the numbering: valid body, finite data, every weighted node a
+    /// free velocity (a tie to a prescribed velocity would need its share on the right-hand side
+    /// and in the reactions; the coupling keeps stiff regions clear of such nodes).
+    pub fn validate(&self, dofs: &DofMap, n_nodes: usize) -> Result<(), FluidError> {
+        let bad = |reason: String| Err(FluidError::InvalidParameter { field: "rigid tie".into(), reason });
+        for (i, p) in self.points.iter().enumerate() {
+            if p.body >= self.bodies {
+                return bad(format!("point {i}: body {} of {}", p.body, self.bodies));
+            }
+            if !(p.stiffness.is_finite() && p.stiffness >= 0.0) || p.arm.iter().any(|a| !a.is_finite()) {
+                return bad(format!(
+                    "point {i}: stiffness {} and arm {:?} must be finite, k ≥ 0",
+                    p.stiffness, p.arm
+                ));
+            }
+            for &(j, w) in &p.weights {
+                if j >= n_nodes || !w.is_finite() {
+                    return bad(format!("point {i}: node {j} (of {n_nodes}) with weight {w}"));
+                }
+                if (0..3).any(|c| matches!(dofs.dof(j, c), Dof::Fixed(_))) {
+                    return bad(format!(
+                        "point {i} interpolates from node {j}, whose velocity is prescribed (a wall or an inflow)"
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Diagonal of `T_VV`, body by body (V, then Ω).
+    fn body_diagonal(&self) -> Vec<f64> {
+        let mut d = vec![0.0; self.extra_unknowns()];
+        for p in &self.points {
+            let m = arm_matrix(p.arm);
+            for a in 0..3 {
+                d[6 * p.body + a] += p.stiffness;
+                d[6 * p.body + 3 + a] += p.stiffness * (0..3).map(|e| m[e][a] * m[e][a]).sum::<f64>();
+            }
+        }
+        d
+    }
+
+    /// The augmented operator `[[K + T_uu, T_uV S], [S T_Vu, S T_VV S]]` of `k` (free unknowns,
+    /// square) and the tie, and the scaling `S` of the extra unknowns (`S = diag(T_VV)^{-1/2}`,
+    /// so their diagonal is 1: without it the body rows, sums over all of a body's points, sit
+    /// orders of magnitude above the fluid's and the factorization loses the digits that carry
+    /// the body's viscous resistance). The extra unknowns follow the free ones, body by body
+    /// (V, then Ω); the body velocity is `S` times the solved extra unknowns.
+    pub fn augment(&self, k: &CsMat<f64>, dofs: &DofMap) -> (CsMat<f64>, Vec<f64>) {
+        let n = k.rows();
+        let size = n + self.extra_unknowns();
+        let scale: Vec<f64> =
+            self.body_diagonal().iter().map(|&d| if d > 0.0 { 1.0 / d.sqrt() } else { 1.0 }).collect();
+        let mut tri = TriMat::with_capacity((size, size), k.nnz() + self.points.len() * 64);
+        for (v, (r, c)) in k.iter() {
+            tri.add_triplet(r, c, *v);
+        }
+        let vel = |j: usize, a: usize| match dofs.dof(j, a) {
+            Dof::Free(i) => i,
+            Dof::Fixed(_) => unreachable!("validated: tied nodes are free"),
+        };
+        for p in &self.points {
+            let kp = p.stiffness;
+            if kp == 0.0 {
+                continue;
+            }
+            let base = n + 6 * p.body;
+            let sc = &scale[6 * p.body..6 * p.body + 6];
+            let m = arm_matrix(p.arm);
+            // T_uu = k w wᵀ ⊗ I
+            for &(i, wi) in &p.weights {
+                for &(j, wj) in &p.weights {
+                    let v = kp * wi * wj;
+                    for a in 0..3 {
+                        tri.add_triplet(vel(i, a), vel(j, a), v);
+                    }
+                }
+                // T_uV = −k w [I | M], and its transpose
+                for a in 0..3 {
+                    let r = vel(i, a);
+                    tri.add_triplet(r, base + a, -kp * wi * sc[a]);
+                    tri.add_triplet(base + a, r, -kp * wi * sc[a]);
+                    for c in 0..3 {
+                        if m[a][c] != 0.0 {
+                            let v = -kp * wi * m[a][c] * sc[3 + c];
+                            tri.add_triplet(r, base + 3 + c, v);
+                            tri.add_triplet(base + 3 + c, r, v);
+                        }
+                    }
+                }
+            }
+            // T_VV = k [[I, M], [Mᵀ, MᵀM]]
+            for a in 0..3 {
+                tri.add_triplet(base + a, base + a, kp * sc[a] * sc[a]);
+                for c in 0..3 {
+                    let v = kp * m[a][c] * sc[a] * sc[3 + c];
+                    tri.add_triplet(base + a, base + 3 + c, v);
+                    tri.add_triplet(base + 3 + c, base + a, v);
+                    let mtm: f64 = (0..3).map(|d| m[d][a] * m[d][c]).sum();
+                    tri.add_triplet(base + 3 + a, base + 3 + c, kp * mtm * sc[3 + a] * sc[3 + c]);
+                }
+            }
+        }
+        (if k.is_csr() { tri.to_csr() } else { tri.to_csc() }, scale)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn arm_matrix_is_the_cross_product() {
+        let (r, w) = ([0.3, -1.2, 2.0], [0.7, 0.1, -0.4]);
+        let m = arm_matrix(r);
+        let cross = [w[1] * r[2] - w[2] * r[1], w[2] * r[0] - w[0] * r[2], w[0] * r[1] - w[1] * r[0]];
+        for a in 0..3 {
+            let mw: f64 = (0..3).map(|c| m[a][c] * w[c]).sum();
+            assert!((mw - cross[a]).abs() < 1e-15);
+        }
+    }
+}

@@ -1,0 +1,88 @@
+//! The rigid tie: a ball of nodes tied to one rigid body in plane Couette flow turns at half the
+//! shear rate (a free sphere in simple shear, ω = ½ ∇×u) and moves rigidly; a zero tie changes
+//! nothing.
+
+use ifem_fluid::tie::{RigidTie, TiePoint};
+use ifem_fluid::{BoundaryConditions, BoxMesh, FluidParams, SolverOptions, StokesFlow};
+
+fn setup() -> StokesFlow {
+    let mesh = BoxMesh::centered([12.0, 12.0, 12.0], [12, 12, 12]).unwrap().build();
+    // walls y = ±6 at ±6 µm/s: γ̇ = 1 1/s
+    let bc = BoundaryConditions::couette_box(6.0, [0.0, 0.0, 0.0]);
+    StokesFlow::new(mesh, bc, FluidParams::default(), None, &SolverOptions::default()).unwrap()
+}
+
+fn ball_tie(flow: &StokesFlow, radius: f64, stiffness: f64) -> RigidTie {
+    let points = flow
+        .disc
+        .mesh
+        .nodes
+        .iter()
+        .enumerate()
+        .filter(|(_, x)| x.iter().map(|a| a * a).sum::<f64>() <= radius * radius)
+        .map(|(j, x)| TiePoint { body: 0, arm: *x, stiffness, weights: vec![(j, 1.0)] })
+        .collect();
+    RigidTie { bodies: 1, points }
+}
+
+#[test]
+fn a_tied_ball_turns_at_half_the_shear_rate_and_moves_rigidly() {
+    let mut flow = setup();
+    let tie = ball_tie(&flow, 2.5, 1e3);
+    assert!(tie.points.len() > 50, "{} points", tie.points.len());
+    flow.set_added_terms_tied(&[], &tie).unwrap();
+    let f = flow.solve(None).unwrap();
+    let body = flow.tied_body_velocities().unwrap().to_vec();
+    let (v, omega) = ([body[0], body[1], body[2]], [body[3], body[4], body[5]]);
+    // u = γ̇ y x̂ has ω = ½ ∇×u = −γ̇/2 ẑ; the ball sits where the flow is at rest
+    assert!((omega[2] + 0.5).abs() < 0.03, "Ω = {omega:?}");
+    assert!(omega[0].abs() < 1e-6 && omega[1].abs() < 1e-6, "Ω = {omega:?}");
+    assert!(v.iter().all(|c| c.abs() < 1e-6), "V = {v:?}");
+    // every tied node moves with the body (penalty 1e3 against viscous 1e-3: 1e-5 of U = 6)
+    let worst = tie
+        .points
+        .iter()
+        .map(|p| {
+            let u = f.velocity[p.weights[0].0];
+            let r = p.arm;
+            let rigid = [
+                v[0] + omega[1] * r[2] - omega[2] * r[1],
+                v[1] + omega[2] * r[0] - omega[0] * r[2],
+                v[2] + omega[0] * r[1] - omega[1] * r[0],
+            ];
+            (0..3).map(|a| (u[a] - rigid[a]).abs()).fold(0.0, f64::max)
+        })
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-3, "largest deviation from the rigid motion {worst} µm/s");
+    // a rigid inclusion stiffens the suspension: the wall force rises
+    let top = flow.disc.reaction_on(&f, "y+").unwrap()[0];
+    let mut plain = setup();
+    let p = plain.solve(None).unwrap();
+    let top0 = plain.disc.reaction_on(&p, "y+").unwrap()[0];
+    assert!(top.abs() > top0.abs() * 1.01, "wall force {top} vs plain {top0}");
+}
+
+#[test]
+fn a_zero_tie_changes_nothing_and_bad_ties_are_refused() {
+    let mut flow = setup();
+    let plain = flow.solve(None).unwrap();
+    let mut tie = ball_tie(&flow, 2.5, 0.0);
+    // a zero stiffness leaves the body rows empty: give one point a tiny stiffness
+    tie.points[0].stiffness = 1e-12;
+    flow.set_added_terms_tied(&[], &tie).unwrap();
+    let f = flow.solve(None).unwrap();
+    let diff =
+        f.velocity.iter().zip(&plain.velocity).flat_map(|(a, b)| (0..3).map(move |c| (a[c] - b[c]).abs()));
+    assert!(diff.fold(0.0, f64::max) < 1e-8);
+    // a tie to a wall node, a bad body and a NaN are refused with the field named
+    let wall = flow.disc.mesh.nodes.iter().position(|x| (x[1] - 6.0).abs() < 1e-12).unwrap();
+    for bad in [
+        TiePoint { body: 0, arm: [0.0; 3], stiffness: 1.0, weights: vec![(wall, 1.0)] },
+        TiePoint { body: 3, arm: [0.0; 3], stiffness: 1.0, weights: vec![(0, 1.0)] },
+        TiePoint { body: 0, arm: [f64::NAN, 0.0, 0.0], stiffness: 1.0, weights: vec![(0, 1.0)] },
+    ] {
+        let t = RigidTie { bodies: 1, points: vec![bad] };
+        let e = flow.set_added_terms_tied(&[], &t).unwrap_err().to_string();
+        assert!(e.contains("rigid tie"), "{e}");
+    }
+}

@@ -1,0 +1,188 @@
+//! Validation cases of the cell side: RK reproducing conditions, the Morse fit against the full
+//! Neu–Meiselman model, and Einstein's viscosity of a dilute suspension of rigid spheres through
+//! the whole coupled step.
+
+use anyhow::Result;
+use ifem_aggregation::{FitOptions, fit_morse_to, presets};
+use ifem_core::run::Run;
+use ifem_core::scene::Scene;
+use ifem_fluid::SolverOptions;
+use ifem_rkpm::kernel::{Kernel, Support};
+use ifem_rkpm::shape::{Basis, RkApproximation};
+use nalgebra::{Point3, Vector3};
+
+use crate::Case;
+
+/// Deterministic jitter in [−0.5, 0.5).
+fn jitter(state: &mut u64) -> f64 {
+    *state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+    (*state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+}
+
+/// RK shape functions on a jittered cloud reproduce 1, x, y, z and their gradients (paper
+/// eqs. 12–13; the reproducing conditions Σ N_I p(x_I) = p(x), Σ ∇N_I p(x_I) = ∇p(x)).
+pub fn rk_reproducing() -> Result<Vec<Case>> {
+    let (n, h) = (7usize, 0.5);
+    let mut s = 0x1234_5678_9abc_def0;
+    let mut nodes = Vec::new();
+    for i in 0..n {
+        for j in 0..n {
+            for k in 0..n {
+                let p = [i, j, k].map(|a| a as f64 * h);
+                nodes.push(Point3::new(
+                    p[0] + 0.3 * h * jitter(&mut s),
+                    p[1] + 0.3 * h * jitter(&mut s),
+                    p[2] + 0.3 * h * jitter(&mut s),
+                ));
+            }
+        }
+    }
+    let supports = vec![Support::isotropic(2.2 * h)?; nodes.len()];
+    let rk = RkApproximation::new(nodes.clone(), supports, Kernel::CubicSpline, Basis::Linear)?;
+    let (mut value_err, mut grad_err) = (0.0f64, 0.0f64);
+    for _ in 0..200 {
+        let x = Point3::new(
+            (1.0 + 4.0 * (jitter(&mut s) + 0.5)) * h,
+            (1.0 + 4.0 * (jitter(&mut s) + 0.5)) * h,
+            (1.0 + 4.0 * (jitter(&mut s) + 0.5)) * h,
+        );
+        let shape = rk.evaluate(&x)?;
+        // p = 1 and p = x_d
+        let mut sum = 0.0;
+        let mut grad_sum = Vector3::zeros();
+        let mut first = Vector3::zeros();
+        let mut grad_first = nalgebra::Matrix3::zeros();
+        for ((&i, &w), g) in shape.indices.iter().zip(&shape.values).zip(&shape.gradients) {
+            sum += w;
+            grad_sum += g;
+            first += nodes[i].coords * w;
+            grad_first += nodes[i].coords * g.transpose();
+        }
+        value_err = value_err.max((sum - 1.0).abs()).max((first - x.coords).amax() / (6.0 * h));
+        grad_err = grad_err.max(grad_sum.amax() * h).max((grad_first - nalgebra::Matrix3::identity()).amax());
+    }
+    Ok(vec![
+        Case {
+            name: "RK reproducing conditions, jittered 7³ cloud".into(),
+            quantity: "max |Σ N_I p(x_I) − p(x)|, p ∈ {1, x, y, z} (x scaled by the cloud size)".into(),
+            reference: "0 (exact for a linear basis)".into(),
+            measured: value_err,
+            tolerance: "≤ 1e-12".into(),
+            pass: value_err <= 1e-12,
+            detail: "200 random points, cubic spline, support 2.2 spacings, ±15 % jitter".into(),
+        },
+        Case {
+            name: "RK gradient reproducing conditions".into(),
+            quantity: "max |Σ ∇N_I p(x_I) − ∇p(x)| (dimensionless)".into(),
+            reference: "0".into(),
+            measured: grad_err,
+            tolerance: "≤ 1e-10".into(),
+            pass: grad_err <= 1e-10,
+            detail: "same points; Σ∇N_I = 0 and Σ ∇N_I x_Iᵀ = I".into(),
+        },
+    ])
+}
+
+/// The Morse potential fitted to the full depletion + electrostatic model (paper eqs. 5–10,
+/// Fig. 1) keeps its well: depth and position against the full model's minimum.
+pub fn morse_fit() -> Result<Vec<Case>> {
+    let nm = presets::dextran_70_model(1.0, 1.0)?;
+    // the full model's minimum on a fine grid (µJ/m², nm)
+    let (mut d_min, mut e_min) = (0.0, f64::INFINITY);
+    for k in 0..=19_000 {
+        let d = 11.0 + 0.001 * k as f64;
+        let e = nm.total_energy(d);
+        if e < e_min {
+            (d_min, e_min) = (d, e);
+        }
+    }
+    let fit = fit_morse_to(&nm, 0.011, 0.030, 161, FitOptions::default())?;
+    let (de, beta, r0) = fit.morse.paper_units();
+    let depth_err = de / -e_min - 1.0;
+    Ok(vec![
+        Case {
+            name: "Morse fit to Neu–Meiselman, dextran 70 1 g/dL".into(),
+            quantity: "well depth De (µJ/m²)".into(),
+            reference: format!("full model's minimum {:.4}", -e_min),
+            measured: de,
+            tolerance: "relative 10 %".into(),
+            pass: depth_err.abs() < 0.10 && fit.converged,
+            detail: format!(
+                "relative difference {depth_err:+.2e}; β = {beta:.4} 1/nm, rms residual {:.2e} µJ/m² ({:.1} % of the depth: three Morse parameters cannot follow the electrostatic tail, so the least-squares well is that much off), fit over 11–30 nm (paper's printed set: De = 4.1, β = 0.39, r0 = 13)",
+                fit.rms_residual,
+                100.0 * fit.rms_residual / -e_min
+            ),
+        },
+        Case {
+            name: "Morse fit to Neu–Meiselman, well position".into(),
+            quantity: "r0 (nm)".into(),
+            reference: format!("full model's minimum at {d_min:.3} nm"),
+            measured: r0,
+            tolerance: "± 1 nm".into(),
+            pass: (r0 - d_min).abs() < 1.0,
+            detail: format!("difference {:+.3} nm", r0 - d_min),
+        },
+    ])
+}
+
+/// One rigid sphere in the middle of a sheared periodic box: the intrinsic viscosity
+/// [µ] = (µ_eff/µ − 1)/φ on uniform meshes, and its h → 0 limit.
+///
+/// The immersed sphere's hydrodynamic radius is r + c h (the transfer kernel's width); with
+/// [µ] = [µ]₀ (r_eff/r)³ the cube root of [µ] is linear in h, and its intercept gives [µ]₀,
+/// to compare with Einstein's 2.5 (paper eq. 21). The single sphere sees its periodic images
+/// (φ = 1.9 %) and the walls (H = 6r), which raise [µ] by a few per cent (Batchelor & Green's
+/// 2.5 + 6.2φ gives 2.62 at this φ): hence the 10 % tolerance.
+pub fn einstein(quick: bool) -> Result<Vec<Case>> {
+    let meshes: &[usize] = if quick { &[12, 18] } else { &[12, 18, 24] };
+    let (r, l) = (3.0, 18.0);
+    let mut rows = Vec::new();
+    for &n in meshes {
+        let text = format!(
+            "title = \"Einstein: one rigid sphere\"\n\
+             [domain]\nsize_um = [{l}, {l}, {l}]\nelements = [{n}, {n}, {n}]\nband_ratio = 1.0\n\
+             [flow]\nshear_rate_per_s = 1.0\n\
+             [time]\ndt_s = 0.01\nend_s = 0.01\n\
+             [cells]\nshape = \"sphere\"\nradius_um = {r}\nstiffness = \"hardened\"\n\
+             [[cells.place]]\ncenter_um = [{}, 0.0, 0.0]\n",
+            l / 2.0
+        );
+        let scene = Scene::from_toml(&text)?;
+        let mut run = Run::new(scene, None, &SolverOptions::default())?;
+        while !run.finished() {
+            run.step()?;
+        }
+        let s = run.finish()?;
+        let intrinsic = (s.mu_relative - 1.0) / s.haematocrit;
+        rows.push((l / n as f64, intrinsic, s.haematocrit, s.seconds_per_step));
+        eprintln!("  Einstein {n}³: h = {:.3} µm, [µ] = {intrinsic:.4}", l / n as f64);
+    }
+    // least-squares line of [µ]^{1/3} against h
+    let m = rows.len() as f64;
+    let (sx, sy) = rows.iter().fold((0.0, 0.0), |(a, b), r| (a + r.0, b + r.1.cbrt()));
+    let (mx, my) = (sx / m, sy / m);
+    let sxy: f64 = rows.iter().map(|r| (r.0 - mx) * (r.1.cbrt() - my)).sum();
+    let sxx: f64 = rows.iter().map(|r| (r.0 - mx).powi(2)).sum();
+    let slope = sxy / sxx;
+    let limit = (my - slope * mx).powi(3);
+    let cube_root_limit = my - slope * mx;
+    // effective radius excess per element size on each mesh
+    let excess: Vec<String> =
+        rows.iter().map(|(h, mu, _, _)| format!("{:.2}", r * ((mu / limit).cbrt() - 1.0) / h)).collect();
+    let table: Vec<String> =
+        rows.iter().map(|(h, mu, _, sps)| format!("h {h:.3} µm: [µ] {mu:.3} ({sps:.1} s/step)")).collect();
+    let err = limit / 2.5 - 1.0;
+    Ok(vec![Case {
+        name: "Einstein, one rigid sphere r = 3 µm in an 18³ µm sheared box (φ = 1.94 %)".into(),
+        quantity: "intrinsic viscosity [µ]₀, h → 0 (cube root linear in h)".into(),
+        reference: "2.5 (eq. 21)".into(),
+        measured: limit,
+        tolerance: "relative 10 % (finite φ, walls)".into(),
+        pass: err.abs() < 0.10 && cube_root_limit > 0.0,
+        detail: format!(
+            "{}; (r_eff − r)/h = [{}]; relative difference {err:+.3}; hardened cells, rigid tie, parameter set: paper printed stiffness, no aggregation",
+            table.join("; "),
+            excess.join(", ")
+        ),
+    }])
+}
