@@ -2,9 +2,11 @@
 //! tolerance and PASS/FAIL, written to `validation/report/` (markdown + JSON).
 //!
 //! `cargo run --release -p validation [-- --quick] [--out DIR]`: the analytic fluid cases, the RK
-//! reproducing conditions, the Morse fit, Einstein's dilute suspension ([`cells`]).
+//! reproducing conditions, the Morse fit, Einstein's dilute suspension ([`cells`]); the full run
+//! adds the paper's three trends through the sweeps ([`trends`], cases kept in `out/sweeps/`).
 
 mod cells;
+mod trends;
 
 use std::f64::consts::PI;
 use std::fmt::Write as _;
@@ -249,6 +251,12 @@ fn main() -> Result<()> {
     cases.extend(cells::rk_reproducing()?);
     cases.extend(cells::morse_fit()?);
     cases.extend(cells::einstein(quick)?);
+    if !quick {
+        let sweeps = PathBuf::from("out/sweeps");
+        cases.push(trends::shear_thinning(&sweeps)?);
+        cases.push(trends::stiffness(&sweeps)?);
+        cases.push(trends::fahraeus_lindqvist(&sweeps)?);
+    }
     let seconds = t0.elapsed().as_secs_f64();
     let mut md = String::new();
     writeln!(md, "# Validation report\n")?;

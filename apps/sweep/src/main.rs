@@ -1,4 +1,4 @@
-//! Parameter sweeps: one command each for the paper's three curves.
+//! The sweep command (library: [`sweep`]): one command each for the paper's three curves.
 //!
 //! ```text
 //! cargo run --release -p sweep -- shear-rate   # µ_eff against γ̇, 0.125 … 24 1/s (Fig. 12)
@@ -15,30 +15,11 @@
 //! (coarse meshes; the parameter set of every case is in the table); `--end-time` shortens every
 //! case.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 
-use anyhow::{Context, Result};
-use clap::{Parser, ValueEnum};
-use ifem_core::checkpoint::Checkpoint;
-use ifem_core::output::{plot, write_atomic};
-use ifem_core::run::{Run, Summary};
-use ifem_core::scene::{Scene, StiffnessName};
-use rayon::prelude::*;
-
-const SHEAR_SCENE: &str = include_str!("../../shear-app/scenes/default.toml");
-const TUBE_SCENE: &str = include_str!("../../tube-app/scenes/default.toml");
-
-/// Which sweep.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-enum Kind {
-    /// Shear rate (1/s) in the sheared box.
-    ShearRate,
-    /// Cell stiffness (hardened, normal, soft) at 2.5 1/s.
-    Stiffness,
-    /// Tube diameter (µm).
-    Diameter,
-}
+use clap::Parser;
+use sweep::{Kind, Options};
 
 /// Parameter sweeps of the paper's Figs. 12, 17 and 21.
 #[derive(Debug, Parser)]
@@ -61,201 +42,19 @@ struct Args {
     jobs: usize,
 }
 
-/// One case: its label, its swept value (for the plot) and its scene.
-struct Case {
-    label: String,
-    value: f64,
-    scene: Scene,
-}
-
-fn cases(args: &Args) -> Result<Vec<Case>> {
-    let mut out = Vec::new();
-    match args.kind {
-        Kind::ShearRate => {
-            for v in args.values.clone().unwrap_or_else(|| vec![0.125, 0.5, 1.0, 3.0, 12.0, 24.0]) {
-                anyhow::ensure!(v > 0.0 && v.is_finite(), "--values: shear rates must be positive, got {v}");
-                let mut s = Scene::from_toml(SHEAR_SCENE)?;
-                at_shear_rate(&mut s, v);
-                s.title = format!("sweep shear rate {v} 1/s");
-                out.push(Case { label: format!("{v}"), value: v, scene: s });
-            }
-        }
-        Kind::Stiffness => {
-            anyhow::ensure!(args.values.is_none(), "--values does not apply to the stiffness sweep");
-            for (k, (name, stiff)) in [
-                ("hardened", StiffnessName::Hardened),
-                ("normal", StiffnessName::Normal),
-                ("soft", StiffnessName::Soft),
-            ]
-            .into_iter()
-            .enumerate()
-            {
-                let mut s = Scene::from_toml(SHEAR_SCENE)?;
-                at_shear_rate(&mut s, 2.5);
-                s.cells.stiffness = stiff;
-                s.title = format!("sweep stiffness {name} at 2.5 1/s");
-                // plotted against the shear modulus relative to normal: 5, 1, 0.2
-                out.push(Case { label: name.into(), value: [5.0, 1.0, 0.2][k], scene: s });
-            }
-        }
-        Kind::Diameter => {
-            for d in args.values.clone().unwrap_or_else(|| vec![20.0, 25.0, 30.0]) {
-                anyhow::ensure!(d > 0.0 && d.is_finite(), "--values: diameters must be positive, got {d}");
-                let mut s = Scene::from_toml(TUBE_SCENE)?;
-                let t = s.tube.as_mut().context("the tube scene has a [tube]")?;
-                t.diameter_um = d;
-                // keep the wall elements about 1.3 µm wide (the wall-clearance check needs ~2.6 of them)
-                t.core_elements = ((std::f64::consts::PI * d / (4.0 * 1.3)).round() as usize).max(4);
-                s.title = format!("sweep tube diameter {d} µm");
-                out.push(Case { label: format!("{d}"), value: d, scene: s });
-            }
-        }
-    }
-    for c in &mut out {
-        if let Some(t) = args.end_time {
-            anyhow::ensure!(t > 0.0 && t.is_finite(), "--end-time must be positive, got {t}");
-            c.scene.time.end_s = t;
-            c.scene.time.dt_s = c.scene.time.dt_s.min(t);
-            c.scene.time.average_from_s = c.scene.time.average_from_s.min(0.5 * t);
-        }
-        c.scene.validate().with_context(|| format!("case {}", c.label))?;
-    }
-    Ok(out)
-}
-
-/// Sets the shear rate and scales the time step, the end time and the averaging window by
-/// `γ̇_base / γ̇`, so that every case sees the same strain per step and the same total strain
-/// (4.8 for the default scene): a rouleau's µ_eff depends on how far it has turned, so cases at
-/// equal time but different strain are not comparable (measured with a fixed 1.6 s end: µ_eff/µ
-/// 2.05 at 0.125 1/s, strain 0.2, against 2.81 at 12 1/s, strain 19). Same number of steps and
-/// cost per case; the semi-implicit step is stable at any dt.
-///
-/// The step is capped at [`MAX_DT_S`]: the implicit stiffness grows with dt (κ = α Δt G ψ), and
-/// at 0.125 1/s the scaled step (0.48 s, κ/µ ≈ 3e8) left the fluid factorization numerically
-/// singular (probe residual 1.4e-6); below the cap the case takes more steps.
-fn at_shear_rate(s: &mut Scene, rate: f64) {
-    let k = s.flow.shear_rate_per_s / rate;
-    s.flow.shear_rate_per_s = rate;
-    s.time.dt_s = (s.time.dt_s * k).min(MAX_DT_S);
-    s.time.end_s *= k;
-    s.time.average_from_s *= k;
-}
-
-/// Largest step of a shear-rate case (s).
-const MAX_DT_S: f64 = 0.125;
-
-/// Runs (or resumes, or reads back) one case in `dir`.
-fn run_case(case: &Case, dir: &Path) -> Result<Summary> {
-    let mut run = match Checkpoint::read(dir) {
-        Ok(ck) if ck.scene == case.scene => Run::resume(dir, None)?,
-        _ => {
-            // no checkpoint, or one of another scene: start afresh
-            let _ = std::fs::remove_file(dir.join(ifem_core::checkpoint::FILE_NAME));
-            Run::new(case.scene.clone(), Some(dir.to_path_buf()), &Default::default())?
-        }
-    };
-    let resumed = run.sim.steps;
-    if run.finished() {
-        eprintln!("sweep: case {}: finished earlier, read back", case.label);
-    } else if resumed > 0 {
-        eprintln!("sweep: case {}: resumed at step {resumed} of {}", case.label, run.total_steps());
-    }
-    while !run.finished() {
-        run.step()?;
-    }
-    let s = run.finish()?;
-    eprintln!(
-        "sweep: case {}: µ = {:.4e} Pa·s (relative {:.4}), {} steps, {:.2} s/step",
-        case.label,
-        s.tube.as_ref().map_or(s.mu_eff_pa_s, |t| t.mu_app_pa_s),
-        s.tube.as_ref().map_or(s.mu_relative, |t| t.mu_rel),
-        s.steps,
-        s.seconds_per_step
-    );
-    Ok(s)
-}
-
 fn main() -> ExitCode {
-    let args = Args::parse();
-    match sweep(&args) {
+    let a = Args::parse();
+    let opts = Options { kind: a.kind, values: a.values, out: a.out, end_time: a.end_time, jobs: a.jobs };
+    let run = sweep::sweep(&opts).and_then(|results| {
+        let failed = results.iter().filter(|(_, r)| r.is_err()).count();
+        anyhow::ensure!(failed == 0, "{failed} of {} cases failed (see the table)", results.len());
+        Ok(())
+    });
+    match run {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("sweep: error: {e:#}");
             ExitCode::FAILURE
         }
     }
-}
-
-fn sweep(args: &Args) -> Result<()> {
-    anyhow::ensure!(args.jobs >= 1, "--jobs must be at least 1");
-    let cases = cases(args)?;
-    let name = args.kind.to_possible_value().expect("named").get_name().to_string();
-    let root = args.out.join(&name);
-    ifem_core::output::prepare_dir(&root)?;
-    eprintln!("sweep: {name}: {} cases, {} at a time, in {}", cases.len(), args.jobs, root.display());
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(args.jobs).build()?;
-    let results: Vec<(usize, Result<Summary>)> = pool.install(|| {
-        cases
-            .par_iter()
-            .enumerate()
-            .map(|(i, c)| (i, run_case(c, &root.join(format!("case-{}", c.label)))))
-            .collect()
-    });
-    let mut csv = String::from(
-        "# each case is a full run; its parameter set is in the last column\ncase,value,mu_pa_s,mu_relative,adhesion_energy_final_aj,max_volume_drift,haematocrit,steps,seconds_per_step,status,parameter_set\n",
-    );
-    let mut points = Vec::new();
-    let mut failed = 0;
-    for (i, r) in results {
-        let c = &cases[i];
-        match r {
-            Ok(s) => {
-                let (mu, rel) =
-                    s.tube.as_ref().map_or((s.mu_eff_pa_s, s.mu_relative), |t| (t.mu_app_pa_s, t.mu_rel));
-                csv.push_str(&format!(
-                    "{},{},{mu:.6e},{rel:.6},{:.6e},{:.3e},{:.4},{},{:.3},ok,\"{}\"\n",
-                    c.label,
-                    c.value,
-                    s.adhesion_energy_final,
-                    s.max_volume_drift,
-                    s.haematocrit,
-                    s.steps,
-                    s.seconds_per_step,
-                    s.parameter_set
-                ));
-                points.push((c.value, rel));
-            }
-            Err(e) => {
-                failed += 1;
-                eprintln!("sweep: case {} failed: {e:#}", c.label);
-                csv.push_str(&format!(
-                    "{},{},,,,,,,,\"failed: {}\",\n",
-                    c.label,
-                    c.value,
-                    format!("{e:#}").replace('"', "'")
-                ));
-            }
-        }
-    }
-    let table = args.out.join(format!("{name}.csv"));
-    write_atomic(&table, csv.as_bytes())?;
-    let (x, title) = match args.kind {
-        Kind::ShearRate => {
-            ("shear rate (1/s)", "relative viscosity µ_eff/µ against shear rate (paper Fig. 12)")
-        }
-        Kind::Stiffness => (
-            "shear modulus / normal",
-            "relative viscosity µ_eff/µ against cell stiffness at 2.5 1/s (Fig. 17)",
-        ),
-        Kind::Diameter => {
-            ("tube diameter (µm)", "relative apparent viscosity against tube diameter (Fig. 21)")
-        }
-    };
-    points.sort_by(|a, b| a.0.total_cmp(&b.0));
-    if !points.is_empty() {
-        plot::line_plot(&args.out.join(format!("{name}.png")), title, x, "relative viscosity", &points)?;
-    }
-    eprintln!("sweep: table {}, plot {}", table.display(), args.out.join(format!("{name}.png")).display());
-    anyhow::ensure!(failed == 0, "{failed} of {} cases failed (see the table)", cases.len());
-    Ok(())
 }

@@ -156,10 +156,10 @@ pub struct StokesFlow {
     tied: Option<Tied>,
 }
 
-/// Iterative refinement steps of a tied solve (it stops early at a relative residual of 1e-13):
-/// the tie's contrast leaves the factorization a few digits short (measured on the default
-/// shear scene: probe residual 1.1e-6 after two steps).
-const TIED_REFINEMENT_STEPS: usize = 8;
+/// Iterative refinement steps of a tied solve (it stops early at a relative residual of 1e-13 or
+/// when a step gains less than a factor 2): the tie's contrast leaves the factorization a few
+/// digits short (measured on the default shear scene: 1e-6 unrefined, 1e-11 after three steps).
+const TIED_REFINEMENT_STEPS: usize = 3;
 
 /// Probe tolerance of a tied factorization. The tie's stiffness (the row-sum bound of a
 /// membrane's elastic tangent, ~1e9 times the plasma's viscous scale at the paper's stiffness)
@@ -255,6 +255,15 @@ impl StokesFlow {
         drag: &[(usize, f64)],
         groups: &[crate::deflation::RigidGroup],
     ) -> Result<(), FluidError> {
+        self.assemble_added(kappa, drag)?;
+        self.tied = None;
+        let ctx = Context { mesh: &self.disc.mesh, dofs: &self.disc.dofs, viscosity: self.physics.viscosity };
+        self.solver.update(&self.matrices.k_ff, ctx)?;
+        self.solver.set_rigid_groups(&self.matrices.k_ff, &self.disc.dofs, groups)
+    }
+
+    /// The base operator plus the added viscosity and drag, without refreshing the solver.
+    fn assemble_added(&mut self, kappa: &[(usize, f64)], drag: &[(usize, f64)]) -> Result<(), FluidError> {
         let n_nodes = self.disc.mesh.n_nodes();
         if let Some(&(j, b)) = drag
             .iter()
@@ -287,10 +296,7 @@ impl StokesFlow {
             &mut self.r0,
         );
         crate::assembly::add_nodal_drag(&self.disc.dofs, drag, &mut self.matrices, &mut self.r0);
-        self.tied = None;
-        let ctx = Context { mesh: &self.disc.mesh, dofs: &self.disc.dofs, viscosity: self.physics.viscosity };
-        self.solver.update(&self.matrices.k_ff, ctx)?;
-        self.solver.set_rigid_groups(&self.matrices.k_ff, &self.disc.dofs, groups)
+        Ok(())
     }
 
     /// The plain operator plus a lumped nodal drag and a [`RigidTie`] (extra unknowns: the body
@@ -299,7 +305,10 @@ impl StokesFlow {
     /// the next `set_added_terms*` call.
     pub fn set_added_terms_tied(&mut self, drag: &[(usize, f64)], tie: &RigidTie) -> Result<(), FluidError> {
         tie.validate(&self.disc.dofs, self.disc.mesh.n_nodes())?;
-        self.set_added_terms(&[], drag)?;
+        let previous = self.tied.take();
+        // the plain solver is not refreshed: solves use the tied system until the next
+        // `set_added_terms*`, which refactors it
+        self.assemble_added(&[], drag)?;
         let (mut matrix, body_scale) = tie.augment(&self.matrices.k_ff, &self.disc.dofs);
         // symmetric diagonal scaling of the whole system: the tie puts a contrast of ~1e10
         // between the stiff rows and the plain fluid's, and the pivot test is relative to the
@@ -320,13 +329,20 @@ impl StokesFlow {
                 *v *= scale[r] * scale[c];
             }
         }
-        let kind = if self.physics.dt.is_none() { FactorKind::Ldlt } else { FactorKind::Lu };
-        let opts = DirectOptions {
-            probe_refinement_steps: TIED_REFINEMENT_STEPS,
-            probe_residual_tol: TIED_PROBE_TOL,
-            ..Default::default()
+        let solver = match previous {
+            // same pattern as the last step (the particles touch the same nodes): numeric only
+            Some(Tied { matrix: old, mut solver, .. })
+                if old.indptr() == matrix.indptr() && old.indices() == matrix.indices() =>
+            {
+                solver.refactor(&matrix)?;
+                solver
+            }
+            _ => {
+                let kind = if self.physics.dt.is_none() { FactorKind::Ldlt } else { FactorKind::Lu };
+                let opts = DirectOptions { probe_residual_tol: TIED_PROBE_TOL, ..Default::default() };
+                ifem_linalg::DirectSolver::new(&matrix, kind, opts)?
+            }
         };
-        let solver = ifem_linalg::DirectSolver::new(&matrix, kind, opts)?;
         let n_free = self.disc.dofs.n_free;
         let total: Vec<f64> = scale
             .iter()

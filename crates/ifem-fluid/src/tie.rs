@@ -39,6 +39,9 @@ pub struct RigidTie {
     pub points: Vec<TiePoint>,
 }
 
+/// Per node of one body: `(Σ_p k_p w_pj, Σ_p k_p w_pj M_p)`.
+type NodeCoupling = std::collections::BTreeMap<usize, (f64, [[f64; 3]; 3])>;
+
 /// `M` with `(Ω × r)_a = Σ_c M_ac Ω_c`, i.e. `M = −[r]×`.
 fn arm_matrix(r: [f64; 3]) -> [[f64; 3]; 3] {
     [[0.0, r[2], -r[1]], [-r[2], 0.0, r[0]], [r[1], -r[0], 0.0]]
@@ -76,6 +79,16 @@ impl RigidTie {
                 }
             }
         }
+        let mut held = vec![0usize; self.bodies];
+        for p in self.points.iter().filter(|p| p.stiffness > 0.0) {
+            held[p.body] += 1;
+        }
+        if let Some(b) = held.iter().position(|&n| n < 3) {
+            return bad(format!(
+                "body {b} is tied by {} points with stiffness > 0; its rotation needs at least 3",
+                held[b]
+            ));
+        }
         Ok(())
     }
 
@@ -103,57 +116,87 @@ impl RigidTie {
         let size = n + self.extra_unknowns();
         let scale: Vec<f64> =
             self.body_diagonal().iter().map(|&d| if d > 0.0 { 1.0 / d.sqrt() } else { 1.0 }).collect();
-        let mut tri = TriMat::with_capacity((size, size), k.nnz() + self.points.len() * 64);
-        for (v, (r, c)) in k.iter() {
-            tri.add_triplet(r, c, *v);
-        }
         let vel = |j: usize, a: usize| match dofs.dof(j, a) {
             Dof::Free(i) => i,
             Dof::Fixed(_) => unreachable!("validated: tied nodes are free"),
         };
-        for p in &self.points {
-            let kp = p.stiffness;
-            if kp == 0.0 {
-                continue;
+        // node level first: S = Wᵀ diag(k) W (scalar, the same for each component) by a sparse
+        // product, and per node and body c_j = Σ_p k_p w_pj, m_j = Σ_p k_p w_pj M_p
+        let n_nodes = self.points.iter().flat_map(|p| p.weights.iter().map(|w| w.0 + 1)).max().unwrap_or(0);
+        let mut w = TriMat::new((self.points.len(), n_nodes));
+        let mut dw = TriMat::new((self.points.len(), n_nodes));
+        for (i, p) in self.points.iter().enumerate() {
+            for &(j, wj) in &p.weights {
+                w.add_triplet(i, j, wj);
+                dw.add_triplet(i, j, p.stiffness * wj);
             }
-            let base = n + 6 * p.body;
-            let sc = &scale[6 * p.body..6 * p.body + 6];
+        }
+        let w: CsMat<f64> = w.to_csr();
+        let dw: CsMat<f64> = dw.to_csr();
+        let wt: CsMat<f64> = w.transpose_view().to_csr();
+        let s: CsMat<f64> = &wt * &dw;
+        let mut coupling: Vec<NodeCoupling> = vec![Default::default(); self.bodies];
+        let mut vv = vec![[[0.0; 6]; 6]; self.bodies];
+        for p in &self.points {
             let m = arm_matrix(p.arm);
-            // T_uu = k w wᵀ ⊗ I
-            for &(i, wi) in &p.weights {
-                for &(j, wj) in &p.weights {
-                    let v = kp * wi * wj;
-                    for a in 0..3 {
-                        tri.add_triplet(vel(i, a), vel(j, a), v);
-                    }
-                }
-                // T_uV = −k w [I | M], and its transpose
+            for &(j, wj) in &p.weights {
+                let e = coupling[p.body].entry(j).or_insert((0.0, [[0.0; 3]; 3]));
+                e.0 += p.stiffness * wj;
                 for a in 0..3 {
-                    let r = vel(i, a);
-                    tri.add_triplet(r, base + a, -kp * wi * sc[a]);
-                    tri.add_triplet(base + a, r, -kp * wi * sc[a]);
                     for c in 0..3 {
-                        if m[a][c] != 0.0 {
-                            let v = -kp * wi * m[a][c] * sc[3 + c];
-                            tri.add_triplet(r, base + 3 + c, v);
-                            tri.add_triplet(base + 3 + c, r, v);
-                        }
+                        e.1[a][c] += p.stiffness * wj * m[a][c];
                     }
                 }
             }
             // T_VV = k [[I, M], [Mᵀ, MᵀM]]
+            let b = &mut vv[p.body];
             for a in 0..3 {
-                tri.add_triplet(base + a, base + a, kp * sc[a] * sc[a]);
+                b[a][a] += p.stiffness;
                 for c in 0..3 {
-                    let v = kp * m[a][c] * sc[a] * sc[3 + c];
-                    tri.add_triplet(base + a, base + 3 + c, v);
-                    tri.add_triplet(base + 3 + c, base + a, v);
-                    let mtm: f64 = (0..3).map(|d| m[d][a] * m[d][c]).sum();
-                    tri.add_triplet(base + 3 + a, base + 3 + c, kp * mtm * sc[3 + a] * sc[3 + c]);
+                    b[a][3 + c] += p.stiffness * m[a][c];
+                    b[3 + c][a] += p.stiffness * m[a][c];
+                    b[3 + a][3 + c] += p.stiffness * (0..3).map(|d| m[d][a] * m[d][c]).sum::<f64>();
                 }
             }
         }
-        (if k.is_csr() { tri.to_csr() } else { tri.to_csc() }, scale)
+        let mut tri = TriMat::with_capacity((size, size), 3 * s.nnz() + self.bodies * 36);
+        for (v, (i, j)) in s.iter() {
+            for a in 0..3 {
+                tri.add_triplet(vel(i, a), vel(j, a), *v);
+            }
+        }
+        for (body, nodes) in coupling.iter().enumerate() {
+            let base = n + 6 * body;
+            let sc = &scale[6 * body..6 * body + 6];
+            // T_uV = −Σ_p k w [I | M] (scaled), and its transpose
+            for (&j, (c, m)) in nodes {
+                for a in 0..3 {
+                    let r = vel(j, a);
+                    tri.add_triplet(r, base + a, -c * sc[a]);
+                    tri.add_triplet(base + a, r, -c * sc[a]);
+                    for d in 0..3 {
+                        if m[a][d] != 0.0 {
+                            let v = -m[a][d] * sc[3 + d];
+                            tri.add_triplet(r, base + 3 + d, v);
+                            tri.add_triplet(base + 3 + d, r, v);
+                        }
+                    }
+                }
+            }
+            for a in 0..6 {
+                for c in 0..6 {
+                    tri.add_triplet(base + a, base + c, vv[body][a][c] * sc[a] * sc[c]);
+                }
+            }
+        }
+        // K on the augmented size (empty extra rows), plus the tie: a sorted merge
+        let csr = k.to_csr();
+        let mut indptr = csr.indptr().raw_storage().to_vec();
+        indptr.resize(size + 1, *indptr.last().unwrap_or(&0));
+        let k_big = CsMat::new((size, size), indptr, csr.indices().to_vec(), csr.data().to_vec());
+        let t: CsMat<f64> = tri.to_csr();
+        let sum = &k_big + &t;
+        (if k.is_csr() { sum } else { sum.to_csc() }, scale)
     }
 }
 

@@ -12,6 +12,9 @@ fn setup() -> StokesFlow {
     StokesFlow::new(mesh, bc, FluidParams::default(), None, &SolverOptions::default()).unwrap()
 }
 
+/// The box is [0, 12] × [−6, 6] × [−6, 6]: the ball sits at its centre.
+const CENTRE: [f64; 3] = [6.0, 0.0, 0.0];
+
 fn ball_tie(flow: &StokesFlow, radius: f64, stiffness: f64) -> RigidTie {
     let points = flow
         .disc
@@ -19,8 +22,9 @@ fn ball_tie(flow: &StokesFlow, radius: f64, stiffness: f64) -> RigidTie {
         .nodes
         .iter()
         .enumerate()
-        .filter(|(_, x)| x.iter().map(|a| a * a).sum::<f64>() <= radius * radius)
-        .map(|(j, x)| TiePoint { body: 0, arm: *x, stiffness, weights: vec![(j, 1.0)] })
+        .map(|(j, x)| (j, [x[0] - CENTRE[0], x[1] - CENTRE[1], x[2] - CENTRE[2]]))
+        .filter(|(_, r)| r.iter().map(|a| a * a).sum::<f64>() <= radius * radius)
+        .map(|(j, arm)| TiePoint { body: 0, arm, stiffness, weights: vec![(j, 1.0)] })
         .collect();
     RigidTie { bodies: 1, points }
 }
@@ -35,6 +39,7 @@ fn a_tied_ball_turns_at_half_the_shear_rate_and_moves_rigidly() {
     let body = flow.tied_body_velocities().unwrap().to_vec();
     let (v, omega) = ([body[0], body[1], body[2]], [body[3], body[4], body[5]]);
     // u = γ̇ y x̂ has ω = ½ ∇×u = −γ̇/2 ẑ; the ball sits where the flow is at rest
+    eprintln!("Ω = {omega:?}, V = {v:?}");
     assert!((omega[2] + 0.5).abs() < 0.03, "Ω = {omega:?}");
     assert!(omega[0].abs() < 1e-6 && omega[1].abs() < 1e-6, "Ω = {omega:?}");
     assert!(v.iter().all(|c| c.abs() < 1e-6), "V = {v:?}");
@@ -66,14 +71,18 @@ fn a_tied_ball_turns_at_half_the_shear_rate_and_moves_rigidly() {
 fn a_zero_tie_changes_nothing_and_bad_ties_are_refused() {
     let mut flow = setup();
     let plain = flow.solve(None).unwrap();
-    let mut tie = ball_tie(&flow, 2.5, 0.0);
-    // a zero stiffness leaves the body rows empty: give one point a tiny stiffness
-    tie.points[0].stiffness = 1e-12;
+    // a negligible tie (1e-9 against the viscous 1e-3 pN·s/µm) leaves the flow as it was
+    let tie = ball_tie(&flow, 2.5, 1e-9);
     flow.set_added_terms_tied(&[], &tie).unwrap();
     let f = flow.solve(None).unwrap();
     let diff =
         f.velocity.iter().zip(&plain.velocity).flat_map(|(a, b)| (0..3).map(move |c| (a[c] - b[c]).abs()));
-    assert!(diff.fold(0.0, f64::max) < 1e-8);
+    assert!(diff.fold(0.0, f64::max) < 1e-5);
+    // a body held by fewer than three points has no rotation to solve for
+    let mut two = ball_tie(&flow, 2.5, 1.0);
+    two.points.truncate(2);
+    let e = flow.set_added_terms_tied(&[], &two).unwrap_err().to_string();
+    assert!(e.contains("rigid tie") && e.contains("body 0"), "{e}");
     // a tie to a wall node, a bad body and a NaN are refused with the field named
     let wall = flow.disc.mesh.nodes.iter().position(|x| (x[1] - 6.0).abs() < 1e-12).unwrap();
     for bad in [
@@ -85,4 +94,55 @@ fn a_zero_tie_changes_nothing_and_bad_ties_are_refused() {
         let e = flow.set_added_terms_tied(&[], &t).unwrap_err().to_string();
         assert!(e.contains("rigid tie"), "{e}");
     }
+}
+
+#[test]
+fn the_augmented_operator_is_the_hessian_of_the_tie_energy() {
+    use ifem_fluid::dofmap::Dof;
+    let flow = setup();
+    // a few points with several weights each, two bodies
+    let mut points = Vec::new();
+    let free_nodes: Vec<usize> = (0..flow.disc.mesh.n_nodes())
+        .filter(|&j| {
+            flow.disc.dofs.master[j] == j && (0..3).all(|c| matches!(flow.disc.dofs.dof(j, c), Dof::Free(_)))
+        })
+        .collect();
+    for i in 0..40 {
+        let weights = (0..5)
+            .map(|k| (free_nodes[(37 * i + 11 * k) % free_nodes.len()], 0.1 + 0.05 * k as f64))
+            .collect();
+        let arm = [(i as f64 * 0.37).sin(), (i as f64 * 0.71).cos(), 0.3 * (i % 5) as f64 - 0.6];
+        points.push(TiePoint { body: i % 2, arm, stiffness: 1.0 + (i % 3) as f64, weights });
+    }
+    let tie = RigidTie { bodies: 2, points };
+    let k = flow.operator();
+    let (a, scale) = tie.augment(k, &flow.disc.dofs);
+    let n = k.rows();
+    let x: Vec<f64> = (0..a.rows()).map(|i| ((i as f64) * 0.618).fract() - 0.5).collect();
+    let quad = |m: &ifem_linalg::CsMat<f64>, v: &[f64]| -> f64 {
+        m.iter().map(|(val, (r, c))| v[r] * val * v[c]).sum()
+    };
+    // energy: xᵀKx + 2 E(u, V) with V = S y
+    let u = |j: usize, c: usize| match flow.disc.dofs.dof(j, c) {
+        Dof::Free(i) => x[i],
+        Dof::Fixed(_) => 0.0,
+    };
+    let mut e = 0.0;
+    for p in &tie.points {
+        let b = 6 * p.body;
+        let v: Vec<f64> = (0..6).map(|q| scale[b + q] * x[n + b + q]).collect();
+        let r = p.arm;
+        let rigid = [
+            v[0] + v[4] * r[2] - v[5] * r[1],
+            v[1] + v[5] * r[0] - v[3] * r[2],
+            v[2] + v[3] * r[1] - v[4] * r[0],
+        ];
+        for c in 0..3 {
+            let wu: f64 = p.weights.iter().map(|&(j, w)| w * u(j, c)).sum();
+            e += 0.5 * p.stiffness * (wu - rigid[c]).powi(2);
+        }
+    }
+    let lhs = quad(&a, &x);
+    let rhs = quad(k, &x[..n]) + 2.0 * e;
+    assert!((lhs - rhs).abs() < 1e-10 * rhs.abs().max(1.0), "{lhs} vs {rhs}");
 }

@@ -376,6 +376,7 @@ impl DirectSolver {
         let den = b.iter().map(|q| q * q).sum::<f64>().sqrt();
         let mut r = vec![0.0; self.n];
         let mut rel;
+        let mut previous = f64::INFINITY;
         let mut step = 0;
         loop {
             spmv(a, x, &mut r)?;
@@ -384,9 +385,12 @@ impl DirectSolver {
             }
             let num = r.iter().map(|q| q * q).sum::<f64>().sqrt();
             rel = if den > 0.0 { num / den } else { 0.0 };
-            if !rel.is_finite() || rel <= 1e-13 || step == max_steps {
+            // stop at the target, at the step limit, or once a step gains less than a factor 2
+            // (the round-off floor of the operator's contrast: more steps only cost solves)
+            if !rel.is_finite() || rel <= 1e-13 || step == max_steps || rel > 0.5 * previous {
                 break;
             }
+            previous = rel;
             self.solve_in_place(&mut r)?;
             for (xi, di) in x.iter_mut().zip(&r) {
                 *xi += di;
