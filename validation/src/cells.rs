@@ -133,7 +133,7 @@ pub fn morse_fit() -> Result<Vec<Case>> {
 /// to compare with Einstein's 2.5 (paper eq. 21). The single sphere sees its periodic images
 /// (φ = 1.9 %) and the walls (H = 6r), which raise [µ] by a few per cent (Batchelor & Green's
 /// 2.5 + 6.2φ gives 2.62 at this φ): hence the 10 % tolerance.
-pub fn einstein(quick: bool) -> Result<Vec<Case>> {
+pub fn einstein(quick: bool, out: &std::path::Path) -> Result<Vec<Case>> {
     let meshes: &[usize] = if quick { &[12, 18] } else { &[12, 18, 24] };
     let (r, l) = (3.0, 18.0);
     let mut rows = Vec::new();
@@ -172,6 +172,14 @@ pub fn einstein(quick: bool) -> Result<Vec<Case>> {
     let table: Vec<String> =
         rows.iter().map(|(h, mu, _, sps)| format!("h {h:.3} µm: [µ] {mu:.3} ({sps:.1} s/step)")).collect();
     let err = limit / 2.5 - 1.0;
+    let points: Vec<(f64, f64)> = rows.iter().map(|r| (r.0, r.1)).collect();
+    ifem_core::output::plot::line_plot(
+        &out.join("einstein.png"),
+        "Einstein: intrinsic viscosity of one rigid sphere against the element size",
+        "element size h (µm)",
+        "[µ] = (µ_eff/µ − 1)/φ",
+        &points,
+    )?;
     Ok(vec![Case {
         name: "Einstein, one rigid sphere r = 3 µm in an 18³ µm sheared box (φ = 1.94 %)".into(),
         quantity: "intrinsic viscosity [µ]₀, h → 0 (cube root linear in h)".into(),

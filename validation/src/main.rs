@@ -5,6 +5,7 @@
 //! reproducing conditions, the Morse fit, Einstein's dilute suspension ([`cells`]); the full run
 //! adds the paper's three trends through the sweeps ([`trends`], cases kept in `out/sweeps/`).
 
+mod accuracy;
 mod cells;
 mod trends;
 
@@ -199,6 +200,9 @@ fn kovasznay(re: f64, quick: bool) -> Result<Case> {
     })
 }
 
+/// Where the numbers differ from the paper's, and why (issue [tube+validation] item 5).
+const HONESTY: &str = include_str!("honesty.md");
+
 /// The current UTC time as `YYYY-MM-DD HH:MM UTC` (civil-from-days, Hinnant 2013).
 fn utc_now() -> String {
     let secs = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_secs());
@@ -231,6 +235,11 @@ fn machine() -> String {
 
 fn main() -> Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
+    if let [flag, spec] = args.as_slice() {
+        if flag == "--accuracy-case" {
+            return accuracy::run_case(spec);
+        }
+    }
     let quick = args.iter().any(|a| a == "--quick");
     let out = args
         .iter()
@@ -250,12 +259,21 @@ fn main() -> Result<()> {
     cases.push(kovasznay(40.0, quick)?);
     cases.extend(cells::rk_reproducing()?);
     cases.extend(cells::morse_fit()?);
-    cases.extend(cells::einstein(quick)?);
+    cases.extend(cells::einstein(quick, &out)?);
+    let mut accuracy_md = String::new();
+    let mut accuracy_rows = Vec::new();
     if !quick {
         let sweeps = PathBuf::from("out/sweeps");
         cases.push(trends::shear_thinning(&sweeps)?);
         cases.push(trends::stiffness(&sweeps)?);
         cases.push(trends::fahraeus_lindqvist(&sweeps)?);
+        for name in ["shear-rate", "stiffness", "diameter"] {
+            let png = sweeps.join(format!("{name}.png"));
+            if png.exists() {
+                std::fs::copy(&png, out.join(format!("sweep-{name}.png")))?;
+            }
+        }
+        (accuracy_md, accuracy_rows) = accuracy::tables()?;
     }
     let seconds = t0.elapsed().as_secs_f64();
     let mut md = String::new();
@@ -283,8 +301,24 @@ fn main() -> Result<()> {
         )?;
         eprintln!("{} {}: {:.6e} ({})", if c.pass { "PASS" } else { "FAIL" }, c.name, c.measured, c.detail);
     }
+    writeln!(md, "\n![Einstein](einstein.png)\n")?;
+    if !quick {
+        writeln!(md, "## The paper's trends (sweeps)\n")?;
+        writeln!(
+            md,
+            "![shear rate](sweep-shear-rate.png)\n![stiffness](sweep-stiffness.png)\n![diameter](sweep-diameter.png)\n"
+        )?;
+        writeln!(
+            md,
+            "## Accuracy against time\n\nMachine: {}; each row a separate process, 0.2 s of shear-app's default scene (2-cell rouleau, 3 1/s, coarse-grained aggregation, rigid tie); difference from the finest setting of its table.",
+            machine()
+        )?;
+        md.push_str(&accuracy_md);
+        md.push_str(HONESTY);
+    }
+    let json = serde_json::json!({ "cases": cases, "accuracy": accuracy_rows, "mode": if quick { "quick" } else { "full" }, "seconds": seconds, "date": utc_now(), "machine": machine() });
     // write both files through temporaries so a crash never leaves a half report
-    for (name, text) in [("report.md", md), ("report.json", serde_json::to_string_pretty(&cases)?)] {
+    for (name, text) in [("report.md", md), ("report.json", serde_json::to_string_pretty(&json)?)] {
         let tmp = out.join(format!(".{name}.tmp"));
         std::fs::write(&tmp, text).with_context(|| format!("writing {}", tmp.display()))?;
         std::fs::rename(&tmp, out.join(name))?;

@@ -13,6 +13,7 @@ use crate::Case;
 /// (label, relative viscosity, parameter set) of every case, or the first failure.
 fn measure(kind: Kind, values: Option<Vec<f64>>, out: &Path) -> Result<Vec<(String, f64, String)>> {
     let opts = Options { kind, values, out: out.to_path_buf(), end_time: None, jobs: 2 };
+    // the sweep writes its table and plot under `out`; the report links a copy of the plot
     let mut rows = Vec::new();
     for (case, r) in sweep::sweep(&opts)? {
         let s: Summary = r.map_err(|e| e.context(format!("case {}", case.label)))?;

@@ -348,3 +348,43 @@ fn a_volume_drift_beyond_the_bound_stops_the_run() {
         other => panic!("expected a stop, got {other:?}"),
     }
 }
+
+/// One rigid sphere (r = 3 µm, 12³ elements of 1.5 µm, φ = 1.94 %): Einstein's intrinsic
+/// viscosity [µ] = (µ_eff/µ − 1)/φ = 2.5 (r_eff/r)³ fixes the sphere's hydrodynamic radius. The
+/// rigid tie drags about r + 1.1 h, the element viscosity the whole fringe, about r + 2.8 h.
+#[test]
+fn the_rigid_tie_keeps_a_sphere_near_its_size_and_the_element_form_does_not() {
+    use ifem_core::coupling::StiffeningForm;
+    let radius_excess = |form: StiffeningForm| {
+        let sim_box = ShearBox {
+            size: [18.0; 3],
+            elements: [12; 3],
+            band_half_width: 0.0,
+            band_ratio: 1.0,
+            shear_rate: 1.0,
+            viscosity: 1e-3,
+        };
+        let model = Arc::new(
+            CellModel::new(MembraneParams { shape: EvansFung::sphere(3.0).unwrap(), ..Default::default() })
+                .unwrap(),
+        );
+        let cells = spec(
+            &model,
+            MooneyRivlin::preset(Stiffness::Hardened),
+            vec![Placement::new([9.0, 0.0, 0.0], [0.0, 1.0, 0.0]).unwrap()],
+        );
+        let opts = StepOptions { dt: 0.01, form, ..Default::default() };
+        let solver = SolverOptions { kind: ifem_fluid::SolverKind::Direct, ..Default::default() };
+        let mut sim = Simulation::new(sim_box, Some(cells), None, opts, &solver).unwrap();
+        let r = sim.step().unwrap();
+        let phi = model
+            .enclosed_volume(&model.place(&Placement::new([9.0, 0.0, 0.0], [0.0, 1.0, 0.0]).unwrap()))
+            / 18.0f64.powi(3);
+        let intrinsic = (r.mu_eff / 1e-3 - 1.0) / phi;
+        3.0 * ((intrinsic / 2.5).cbrt() - 1.0) / 1.5
+    };
+    let tie = radius_excess(StiffeningForm::RigidTie);
+    let element = radius_excess(StiffeningForm::ElementViscosity);
+    assert!(tie > 0.8 && tie < 1.4, "rigid tie: r_eff − r = {tie:.2} h");
+    assert!(element > 2.4, "element viscosity: r_eff − r = {element:.2} h");
+}
