@@ -137,9 +137,9 @@ fn the_augmented_operator_is_the_hessian_of_the_tie_energy() {
             v[1] + v[5] * r[0] - v[3] * r[2],
             v[2] + v[3] * r[1] - v[4] * r[0],
         ];
-        for c in 0..3 {
+        for (c, rc) in rigid.iter().enumerate() {
             let wu: f64 = p.weights.iter().map(|&(j, w)| w * u(j, c)).sum();
-            e += 0.5 * p.stiffness * (wu - rigid[c]).powi(2);
+            e += 0.5 * p.stiffness * (wu - rc).powi(2);
         }
     }
     let lhs = quad(&a, &x);
