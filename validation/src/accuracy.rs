@@ -89,12 +89,16 @@ pub fn run_case(spec: &str) -> Result<()> {
 
 fn child(knob: Knob) -> Result<Row> {
     let exe = std::env::current_exe()?;
-    let out = Command::new(exe).arg("--accuracy-case").arg(serde_json::to_string(&knob)?).output()?;
-    anyhow::ensure!(
-        out.status.success(),
-        "accuracy case {knob:?} failed: {}",
-        String::from_utf8_lossy(&out.stderr).lines().last().unwrap_or("")
-    );
+    let out = Command::new(exe)
+        .arg("--accuracy-case")
+        .arg(serde_json::to_string(&knob)?)
+        .env("RUST_BACKTRACE", "0")
+        .output()?;
+    if !out.status.success() {
+        let err = String::from_utf8_lossy(&out.stderr);
+        let why = err.lines().find(|l| l.starts_with("Error")).unwrap_or("killed (out of memory?)");
+        anyhow::bail!("{why}");
+    }
     let row: Row = serde_json::from_slice(&out.stdout).context("reading an accuracy row")?;
     eprintln!(
         "  accuracy {knob:?}: µ_eff/µ = {:.4}, {:.2} s/step, {:.0} MB",
@@ -109,7 +113,7 @@ pub fn tables() -> Result<(String, Vec<Row>)> {
         (
             "Fluid mesh (after the paper's Table 2: 0.088, 0.117, 0.124, 0.126 poise at 17,220 / 52,521 / 88,200 / 172,081 nodes)",
             "elements",
-            [[16, 16, 6], [24, 24, 8], [32, 32, 10], [40, 40, 12]].map(Knob::Mesh).to_vec(),
+            [[16, 16, 6], [20, 20, 7], [24, 24, 8], [32, 32, 10]].map(Knob::Mesh).to_vec(),
         ),
         ("Time step (default mesh)", "dt (s)", [0.04, 0.02, 0.01, 0.005].map(Knob::Dt).to_vec()),
         (
@@ -121,7 +125,15 @@ pub fn tables() -> Result<(String, Vec<Row>)> {
     let mut md = String::new();
     let mut all = Vec::new();
     for (title, column, knobs) in groups {
-        let rows: Vec<Row> = knobs.into_iter().map(child).collect::<Result<_>>()?;
+        // a setting that fails (memory, stability) is reported, not fatal
+        let mut rows = Vec::new();
+        let mut failures = Vec::new();
+        for k in knobs {
+            match child(k) {
+                Ok(r) => rows.push(r),
+                Err(e) => failures.push(format!("{k:?}: {e:#}")),
+            }
+        }
         // the finest setting: the last of each list
         let finest = rows.last().map_or(f64::NAN, |r| r.mu_relative);
         writeln!(md, "\n#### {title}\n")?;
@@ -145,6 +157,9 @@ pub fn tables() -> Result<(String, Vec<Row>)> {
                 r.seconds_per_step,
                 r.peak_rss_mb
             )?;
+        }
+        for f in &failures {
+            writeln!(md, "\nNot measured: {f}")?;
         }
         all.extend(rows);
     }

@@ -127,9 +127,10 @@ pub fn cases(args: &Options) -> Result<Vec<Case>> {
 /// 2.05 at 0.125 1/s, strain 0.2, against 2.81 at 12 1/s, strain 19). Same number of steps and
 /// cost per case; the semi-implicit step is stable at any dt.
 ///
-/// The step is capped at [`MAX_DT_S`]: the implicit stiffness grows with dt (κ = α Δt G ψ), and
-/// at 0.125 1/s the scaled step (0.48 s, κ/µ ≈ 3e8) left the fluid factorization numerically
-/// singular (probe residual 1.4e-6); below the cap the case takes more steps.
+/// The step is capped at [`MAX_DT_S`]: the aggregation between the cells is coupled explicitly
+/// (no per-cell stiffness controls it), and at 0.5 1/s the scaled step (0.12 s) made it unstable
+/// (measured stability number 1.34 at dt = 0.06 s, above 2 at 0.12 s); below the cap the case
+/// takes more steps.
 fn at_shear_rate(s: &mut Scene, rate: f64) {
     let k = s.flow.shear_rate_per_s / rate;
     s.flow.shear_rate_per_s = rate;
@@ -139,7 +140,14 @@ fn at_shear_rate(s: &mut Scene, rate: f64) {
 }
 
 /// Largest step of a shear-rate case (s).
-const MAX_DT_S: f64 = 0.125;
+const MAX_DT_S: f64 = 0.05;
+
+/// Runs (or resumes, or reads back) every case in `root/case-<label>/`, `jobs` at a time.
+pub fn run_cases(cases: &[Case], root: &Path, jobs: usize) -> Result<Vec<Result<Summary>>> {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(jobs).build()?;
+    Ok(pool
+        .install(|| cases.par_iter().map(|c| run_case(c, &root.join(format!("case-{}", c.label)))).collect()))
+}
 
 /// Runs (or resumes, or reads back) one case in `dir`.
 fn run_case(case: &Case, dir: &Path) -> Result<Summary> {
@@ -181,14 +189,8 @@ pub fn sweep(args: &Options) -> Result<Vec<(Case, Result<Summary>)>> {
     let root = args.out.join(&name);
     ifem_core::output::prepare_dir(&root)?;
     eprintln!("sweep: {name}: {} cases, {} at a time, in {}", cases.len(), args.jobs, root.display());
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(args.jobs).build()?;
-    let results: Vec<(usize, Result<Summary>)> = pool.install(|| {
-        cases
-            .par_iter()
-            .enumerate()
-            .map(|(i, c)| (i, run_case(c, &root.join(format!("case-{}", c.label)))))
-            .collect()
-    });
+    let results: Vec<(usize, Result<Summary>)> =
+        run_cases(&cases, &root, args.jobs)?.into_iter().enumerate().collect();
     let mut csv = String::from(
         "# each case is a full run; its parameter set is in the last column\ncase,value,mu_pa_s,mu_relative,adhesion_energy_final_aj,max_volume_drift,haematocrit,steps,seconds_per_step,status,parameter_set\n",
     );

@@ -1056,16 +1056,39 @@ impl Simulation {
             self.set_implicit_terms(&t, h)?;
             self.breakdown.fluid += t2.elapsed().as_secs_f64();
             if check_due {
+                let mut previous: Option<(f64, f64)> = None;
                 for _ in 0..6 {
                     let lambda = self.stiff_spectral_radius(&t, h)?;
+                    if let Some((alpha, before)) = previous {
+                        if lambda > 0.8 * before {
+                            // raising α did not help: the mode is not the cells' elasticity (the
+                            // aggregation between cells, which no per-cell stiffness touches);
+                            // keep the smaller α, whose operator is better conditioned
+                            self.alpha = alpha;
+                            self.set_implicit_terms(&t, h)?;
+                            self.last_lambda = Some(before);
+                            break;
+                        }
+                    }
                     self.last_lambda = Some(lambda);
                     if lambda <= 1.0 || !self.options.adapt_stiffening {
                         break;
                     }
+                    previous = Some((self.alpha, lambda));
                     self.alpha *= 1.5 * lambda;
                     let t3 = Instant::now();
                     self.set_implicit_terms(&t, h)?;
                     self.breakdown.fluid += t3.elapsed().as_secs_f64();
+                }
+                if let Some(l) = self.last_lambda.filter(|l| *l >= 2.0) {
+                    return Err(CoreError::Diverged {
+                        step: self.steps + 1,
+                        time: self.time,
+                        cause: format!(
+                            "the coupling is unstable at dt = {h} s (stability number {l:.3} ≥ 2 at α = {:.3}, and raising α does not lower it: the aggregation between cells is too stiff for this step); reduce time.dt_s",
+                            self.alpha
+                        ),
+                    });
                 }
             }
         }

@@ -159,7 +159,7 @@ pub struct StokesFlow {
 /// Iterative refinement steps of a tied solve (it stops early at a relative residual of 1e-13 or
 /// when a step gains less than a factor 2): the tie's contrast leaves the factorization a few
 /// digits short (measured on the default shear scene: 1e-6 unrefined, 1e-11 after three steps).
-const TIED_REFINEMENT_STEPS: usize = 3;
+const TIED_REFINEMENT_STEPS: usize = 6;
 
 /// Probe tolerance of a tied factorization. The tie's stiffness (the row-sum bound of a
 /// membrane's elastic tangent, ~1e9 times the plasma's viscous scale at the paper's stiffness)
@@ -339,7 +339,11 @@ impl StokesFlow {
             }
             _ => {
                 let kind = if self.physics.dt.is_none() { FactorKind::Ldlt } else { FactorKind::Lu };
-                let opts = DirectOptions { probe_residual_tol: TIED_PROBE_TOL, ..Default::default() };
+                let opts = DirectOptions {
+                    probe_residual_tol: TIED_PROBE_TOL,
+                    probe_refinement_steps: TIED_REFINEMENT_STEPS,
+                    ..Default::default()
+                };
                 ifem_linalg::DirectSolver::new(&matrix, kind, opts)?
             }
         };
