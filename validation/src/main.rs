@@ -287,17 +287,19 @@ fn main() -> Result<()> {
     )?;
     writeln!(md, "| case | quantity | reference | measured | tolerance | result | detail |")?;
     writeln!(md, "|---|---|---|---|---|---|---|")?;
+    // a `|` inside a cell would end it
+    let cell = |t: &str| t.replace('|', "\\|");
     for c in &cases {
         writeln!(
             md,
             "| {} | {} | {} | {:.6e} | {} | {} | {} |",
-            c.name,
-            c.quantity,
-            c.reference,
+            cell(&c.name),
+            cell(&c.quantity),
+            cell(&c.reference),
             c.measured,
-            c.tolerance,
+            cell(&c.tolerance),
             if c.pass { "PASS" } else { "FAIL" },
-            c.detail
+            cell(&c.detail)
         )?;
         eprintln!("{} {}: {:.6e} ({})", if c.pass { "PASS" } else { "FAIL" }, c.name, c.measured, c.detail);
     }
