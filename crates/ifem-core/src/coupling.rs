@@ -25,7 +25,7 @@
 //!   stable at α = 1 (measured λ ≈ 0.60 for a hardened sphere) and only velocities whose
 //!   interpolation *at the particles* is non-rigid are stiffened. Einstein's check (one rigid
 //!   sphere, r = 3 µm, uniform meshes h = 1.5, 1, 0.75 µm): the effective radius is
-//!   r + 1.1 h on every mesh and the extrapolated intrinsic viscosity is 2.55 (Einstein 2.5).
+//!   r + 1.1 h on every mesh and the extrapolated intrinsic viscosity is 2.50 (Einstein 2.5).
 //! * **Element viscosity** (with the iterative solver, whose preconditioner knows no extra
 //!   unknowns): `K̃ = Σ_e κ_e ∫_e 2ε(w):ε(u)`, `κ_e = α Δt G ψ_e` (ψ_e = particle volume per
 //!   element volume, spread with the transfer weights over every element touching a node a
