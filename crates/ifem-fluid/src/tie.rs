@@ -92,19 +92,6 @@ impl RigidTie {
         Ok(())
     }
 
-    /// Diagonal of `T_VV`, body by body (V, then Ω).
-    fn body_diagonal(&self) -> Vec<f64> {
-        let mut d = vec![0.0; self.extra_unknowns()];
-        for p in &self.points {
-            let m = arm_matrix(p.arm);
-            for a in 0..3 {
-                d[6 * p.body + a] += p.stiffness;
-                d[6 * p.body + 3 + a] += p.stiffness * (0..3).map(|e| m[e][a] * m[e][a]).sum::<f64>();
-            }
-        }
-        d
-    }
-
     /// The augmented operator `[[K + T_uu, T_uV S], [S T_Vu, S T_VV S]]` of `k` (free unknowns,
     /// square) and the tie, and the scaling `S` of the extra unknowns (`S = diag(T_VV)^{-1/2}`,
     /// so their diagonal is 1: without it the body rows, sums over all of a body's points, sit
@@ -114,8 +101,6 @@ impl RigidTie {
     pub fn augment(&self, k: &CsMat<f64>, dofs: &DofMap) -> (CsMat<f64>, Vec<f64>) {
         let n = k.rows();
         let size = n + self.extra_unknowns();
-        let scale: Vec<f64> =
-            self.body_diagonal().iter().map(|&d| if d > 0.0 { 1.0 / d.sqrt() } else { 1.0 }).collect();
         let vel = |j: usize, a: usize| match dofs.dof(j, a) {
             Dof::Free(i) => i,
             Dof::Fixed(_) => unreachable!("validated: tied nodes are free"),
@@ -159,6 +144,12 @@ impl RigidTie {
                 }
             }
         }
+        // S = diag(T_VV)^{-1/2}
+        let scale: Vec<f64> = vv
+            .iter()
+            .flat_map(|b| (0..6).map(move |a| b[a][a]))
+            .map(|d| if d > 0.0 { 1.0 / d.sqrt() } else { 1.0 })
+            .collect();
         let mut tri = TriMat::with_capacity((size, size), 3 * s.nnz() + self.bodies * 36);
         for (v, (i, j)) in s.iter() {
             for a in 0..3 {
