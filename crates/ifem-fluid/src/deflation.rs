@@ -14,6 +14,7 @@ use sprs::CsMat;
 
 use crate::FluidError;
 use crate::dofmap::{Dof, DofMap};
+use crate::rigid_motion;
 
 /// A group of nodes that moves nearly rigidly (one stiff inclusion), with positions that are
 /// continuous across periodic faces (unwrapped), so that rotations are meaningful.
@@ -58,21 +59,11 @@ impl Deflation {
                     c[d] += p[d] / m;
                 }
             }
-            for mode in 0..6 {
+            for mode in 0..rigid_motion::MODES {
                 let mut col = Vec::new();
                 for (&node, p) in group.nodes.iter().zip(&group.positions) {
-                    let r = [p[0] - c[0], p[1] - c[1], p[2] - c[2]];
-                    // translations e_0..e_2, rotations e_a × r
-                    let v = match mode {
-                        0..=2 => {
-                            let mut v = [0.0; 3];
-                            v[mode] = 1.0;
-                            v
-                        }
-                        3 => [0.0, -r[2], r[1]],
-                        4 => [r[2], 0.0, -r[0]],
-                        _ => [-r[1], r[0], 0.0],
-                    };
+                    // translations e_a, rotations e_a × r about the group's centroid
+                    let v = rigid_motion::mode_velocity(mode, [p[0] - c[0], p[1] - c[1], p[2] - c[2]]);
                     for (comp, &val) in v.iter().enumerate() {
                         if let (Dof::Free(i), true) = (dofs.dof(node, comp), val != 0.0) {
                             col.push((i, val));

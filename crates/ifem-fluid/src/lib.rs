@@ -40,6 +40,7 @@ pub mod formulation;
 pub mod mesh;
 pub mod observables;
 pub mod problem;
+pub mod rigid_motion;
 pub mod solver;
 pub mod stabilization;
 pub mod tie;

@@ -16,6 +16,7 @@ use sprs::{CsMat, TriMat};
 
 use crate::dofmap::{Dof, DofMap};
 use crate::error::FluidError;
+use crate::rigid_motion::arm_matrix;
 
 /// One tied point.
 #[derive(Debug, Clone, PartialEq)]
@@ -39,13 +40,9 @@ pub struct RigidTie {
     pub points: Vec<TiePoint>,
 }
 
-/// Per node of one body: `(Σ_p k_p w_pj, Σ_p k_p w_pj M_p)`.
+/// Per node of one body: `(Σ_p k_p w_pj, Σ_p k_p w_pj M_p)`, `M_p` the arm matrix of point `p`
+/// ([`arm_matrix`]: `Ω × r_p = M_p Ω`).
 type NodeCoupling = std::collections::BTreeMap<usize, (f64, [[f64; 3]; 3])>;
-
-/// `M` with `(Ω × r)_a = Σ_c M_ac Ω_c`, i.e. `M = −[r]×`.
-fn arm_matrix(r: [f64; 3]) -> [[f64; 3]; 3] {
-    [[0.0, r[2], -r[1]], [-r[2], 0.0, r[0]], [r[1], -r[0], 0.0]]
-}
 
 impl RigidTie {
     /// Extra unknowns of the augmented system.
@@ -188,21 +185,5 @@ impl RigidTie {
         let t: CsMat<f64> = tri.to_csr();
         let sum = &k_big + &t;
         (if k.is_csr() { sum } else { sum.to_csc() }, scale)
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn arm_matrix_is_the_cross_product() {
-        let (r, w) = ([0.3, -1.2, 2.0], [0.7, 0.1, -0.4]);
-        let m = arm_matrix(r);
-        let cross = [w[1] * r[2] - w[2] * r[1], w[2] * r[0] - w[0] * r[2], w[0] * r[1] - w[1] * r[0]];
-        for a in 0..3 {
-            let mw: f64 = (0..3).map(|c| m[a][c] * w[c]).sum();
-            assert!((mw - cross[a]).abs() < 1e-15);
-        }
     }
 }
