@@ -48,7 +48,7 @@ fn coupled_step(c: &mut Criterion) {
     group.sample_size(10).measurement_time(Duration::from_secs(30)).sampling_mode(SamplingMode::Flat);
     for elements in meshes() {
         let mut scene = Scene::from_toml(DEFAULT_SCENE).expect("default scene");
-        scene.domain.elements = elements;
+        scene.domain_mut().expect("the default scene is a sheared box").elements = elements;
         scene.time.stability_check_every = 1_000_000_000;
         let mut run = Run::new(scene, None, &SolverOptions::default()).expect("set-up");
         for _ in 0..WARM_UP_STEPS {
@@ -62,10 +62,10 @@ fn coupled_step(c: &mut Criterion) {
             run.sim.flow.disc.mesh.n_nodes(),
             run.sim.flow.disc.dofs.n_free,
             run.sim.n_cells(),
-            run.sim.cells.as_ref().map_or(0, |c| c.model.n_nodes())
+            run.sim.cells().map_or(0, |c| c.model.n_nodes())
         );
         let name = format!("{}x{}x{}", elements[0], elements[1], elements[2]);
-        group.bench_function(name, |b| b.iter(|| black_box(run.step().expect("coupled step").mu_eff)));
+        group.bench_function(name, |b| b.iter(|| black_box(run.step().expect("coupled step").viscosity)));
     }
     group.finish();
 }

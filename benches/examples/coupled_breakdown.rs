@@ -66,27 +66,6 @@ fn usage(msg: &str) -> ! {
     std::process::exit(2);
 }
 
-fn diff_breakdown(a: &Breakdown, b: &Breakdown) -> Breakdown {
-    Breakdown {
-        fluid: a.fluid - b.fluid,
-        transfer: a.transfer - b.transfer,
-        solid: a.solid - b.solid,
-        aggregation: a.aggregation - b.aggregation,
-        stability: a.stability - b.stability,
-    }
-}
-
-fn diff_counters(a: &Counters, b: &Counters) -> Counters {
-    Counters {
-        fluid_solves: a.fluid_solves - b.fluid_solves,
-        factorizations: a.factorizations - b.factorizations,
-        transfers: a.transfers - b.transfers,
-        solid_evaluations: a.solid_evaluations - b.solid_evaluations,
-        neighbour_searches: a.neighbour_searches - b.neighbour_searches,
-        stability_checks: a.stability_checks - b.stability_checks,
-    }
-}
-
 fn line(label: &str, wall: f64, b: &Breakdown, c: &Counters, per: f64) -> String {
     format!(
         "{label:>10} | {:8.3} s | fluid {:8.3} | transfer {:7.4} | solid {:7.4} | aggregation {:7.4} | stability {:8.3} | solves {:5.1} | factorizations {:4.1}",
@@ -152,7 +131,10 @@ fn main() {
     };
     let mut scene = Scene::from_toml(&text).unwrap_or_else(|e| usage(&format!("{name}: {e}")));
     if let Some(e) = elements {
-        scene.domain.elements = e;
+        match scene.domain_mut() {
+            Some(d) => d.elements = e,
+            None => usage("--elements needs a sheared-box scene ([domain])"),
+        }
     }
     // run as many steps as asked, whatever the scene's end time
     scene.time.end_s = scene.time.end_s.max(scene.time.dt_s * (steps as f64 + 1.0));
@@ -182,11 +164,8 @@ fn main() {
 
     println!("scene: {name} ({})", scene.title);
     println!(
-        "domain {:?} µm, elements {:?}, band {} µm × {}; shear {} 1/s; dt {} s; stability check every {} steps ({} power iterations); solver {kind:?}",
-        scene.domain.size_um,
-        scene.domain.elements,
-        scene.domain.band_half_width_um,
-        scene.domain.band_ratio,
+        "domain {:?}; shear {} 1/s; dt {} s; stability check every {} steps ({} power iterations); solver {kind:?}",
+        scene.region,
         scene.flow.shear_rate_per_s,
         scene.time.dt_s,
         scene.time.stability_check_every,
@@ -203,7 +182,7 @@ fn main() {
         run.sim.options.power_iterations = k.max(1);
     }
     let direct = matches!(run.sim.flow.linear_solver(), LinearSolver::Direct(_));
-    let particles = run.sim.cells.as_ref().map_or(0, |c| c.model.n_nodes());
+    let particles = run.sim.cells().map_or(0, |c| c.model.n_nodes());
     println!(
         "{} fluid nodes, {} unknowns ({}), nnz(K) {}; {} cells × {} particles; set-up (incl. first factorization) {setup:.2} s; peak RSS {:.0} MiB",
         run.sim.flow.disc.mesh.n_nodes(),
@@ -238,7 +217,7 @@ fn main() {
             Ok(r) => r.clone(),
             Err(e) => {
                 println!("step {k} failed after {:.1} s: {e}", t.elapsed().as_secs_f64());
-                let c = diff_counters(&run.sim.counters, &c_prev);
+                let c = run.sim.counters - c_prev;
                 println!("  work in the failed step: {c:?}");
                 println!("peak RSS {:.0} MiB", peak_rss_mib().unwrap_or(f64::NAN));
                 std::process::exit(1);
@@ -249,7 +228,7 @@ fn main() {
         walls.push(wall);
         cpus.push(cpu);
         let (b, c) = (run.sim.breakdown, run.sim.counters);
-        let (db, dc) = (diff_breakdown(&b, &b_prev), diff_counters(&c, &c_prev));
+        let (db, dc) = (b - b_prev, c - c_prev);
         parts.push((db, dc));
         println!(
             "{} | CPU {cpu:7.2} s | load {:.2} | RSS {:.0} / {:.0} MiB | µ_eff {:.4e} Pa·s, α {:.3e}, λ {:?}",
@@ -257,7 +236,7 @@ fn main() {
             load1(),
             rss_mib().unwrap_or(f64::NAN),
             peak_rss_mib().unwrap_or(f64::NAN),
-            r.mu_eff,
+            r.viscosity,
             r.stiffening,
             r.stability_number
         );
@@ -268,8 +247,8 @@ fn main() {
     let every = run.scene.time.stability_check_every.max(1);
     let checked: Vec<bool> = (0..steps).map(|k| k % every == 0).collect();
     println!("--- averages per step ---");
-    let all_b = diff_breakdown(&run.sim.breakdown, &b_setup);
-    let all_c = diff_counters(&run.sim.counters, &c_setup);
+    let all_b = run.sim.breakdown - b_setup;
+    let all_c = run.sim.counters - c_setup;
     println!("{}", line("all", walls.iter().sum(), &all_b, &all_c, steps as f64));
     let plain: Vec<usize> = (0..steps).filter(|&k| !checked[k]).collect();
     if !plain.is_empty() {

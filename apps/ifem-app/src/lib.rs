@@ -11,7 +11,8 @@ use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
-use clap::Args;
+use clap::parser::ValueSource;
+use clap::{Args, Parser, ValueEnum};
 use ifem_core::run::Run;
 use ifem_core::scene::Scene;
 use ifem_fluid::{SolverKind, SolverOptions};
@@ -35,9 +36,13 @@ pub struct CommonArgs {
     /// Overrides flow.viscosity_pa_s (Pa·s).
     #[arg(long, allow_negative_numbers = true)]
     pub viscosity: Option<f64>,
-    /// Linear solver: auto, direct or iterative.
-    #[arg(long, default_value = "auto", value_parser = parse_solver)]
-    pub solver: SolverKind,
+    /// Linear solver.
+    #[arg(long, value_enum, default_value_t = Solver::Auto)]
+    pub solver: Solver,
+    /// Remove all cells (plasma only: the viscosity observable is the plasma's, up to the mesh's
+    /// error in a tube).
+    #[arg(long)]
+    pub no_cells: bool,
     /// Print one JSON object on stdout (progress stays on stderr).
     #[arg(long)]
     pub json: bool,
@@ -52,38 +57,67 @@ pub struct CommonArgs {
     pub overwrite: bool,
 }
 
-fn parse_solver(s: &str) -> Result<SolverKind, String> {
-    match s {
-        "auto" => Ok(SolverKind::Auto),
-        "direct" => Ok(SolverKind::Direct),
-        "iterative" => Ok(SolverKind::Iterative),
-        other => Err(format!("unknown solver `{other}` (expected auto, direct or iterative)")),
+/// The fluid solver (`--solver`), [`SolverKind`] on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Solver {
+    /// Direct up to 130,000 unknowns, iterative above.
+    Auto,
+    /// Sparse LDLᵀ kept for the run.
+    Direct,
+    /// FGMRES with the block AMG preconditioner.
+    Iterative,
+}
+
+impl From<Solver> for SolverKind {
+    fn from(s: Solver) -> Self {
+        match s {
+            Solver::Auto => SolverKind::Auto,
+            Solver::Direct => SolverKind::Direct,
+            Solver::Iterative => SolverKind::Iterative,
+        }
     }
 }
 
-/// The names of the options given, from `(given, name)` pairs (for the `--resume` check).
-pub fn given(options: &[(bool, &'static str)]) -> Vec<&'static str> {
-    options.iter().filter_map(|&(g, name)| g.then_some(name)).collect()
+/// An app's own scene options: how they change the scene (after the common ones).
+pub trait SceneOptions {
+    /// Applies the given options to `scene`.
+    fn apply(&self, scene: &mut Scene) -> Result<()>;
 }
 
-/// Removes every cell of a scene (`--no-cells`: plasma only).
-pub fn remove_cells(s: &mut Scene) {
-    s.cells.place.clear();
-    s.cells.rouleau.clear();
+/// Options that may go with `--resume` (they do not change the checkpointed scene).
+const RESUMABLE: [&str; 4] = ["resume", "solver", "json", "quiet"];
+
+/// Parses the command line of an app; returns the options and the names (`--name`) of the scene
+/// options given on it (refused with `--resume`: every option but [`RESUMABLE`]).
+pub fn parse<P: Parser>() -> (P, Vec<String>) {
+    let command = P::command();
+    let matches = command.clone().get_matches();
+    let given = matches
+        .ids()
+        .filter(|id| matches.value_source(id.as_str()) == Some(ValueSource::CommandLine))
+        .filter(|id| !RESUMABLE.contains(&id.as_str()))
+        .filter_map(|id| command.get_arguments().find(|a| a.get_id() == id))
+        .map(|a| format!("--{}", a.get_long().unwrap_or(a.get_id().as_str())))
+        .collect();
+    match P::from_arg_matches(&matches) {
+        Ok(p) => (p, given),
+        Err(e) => e.exit(),
+    }
 }
 
-/// Checks that an optional command-line value is positive and finite.
-pub fn positive(name: &str, v: Option<f64>, unit: &str) -> Result<()> {
+/// Sets `field` to the command-line value `v` when given, if it is positive and finite.
+pub fn set_positive(field: &mut f64, name: &str, v: Option<f64>, unit: &str) -> Result<()> {
     if let Some(v) = v {
         anyhow::ensure!(v > 0.0 && v.is_finite(), "{name} must be positive and finite ({unit}), got {v}");
+        *field = v;
     }
     Ok(())
 }
 
 impl CommonArgs {
-    /// The scene: the file given or the embedded default, with the common overrides applied
-    /// (the app then applies its own and validates).
-    pub fn scene(&self, embedded: &str) -> Result<Scene> {
+    /// The scene: the file given or the embedded default, with the common overrides and then
+    /// the app's own (`own`) applied.
+    pub fn scene(&self, embedded: &str, own: &impl SceneOptions) -> Result<Scene> {
         let text = match &self.scene {
             Some(p) => {
                 std::fs::read_to_string(p).with_context(|| format!("reading scene {}", p.display()))?
@@ -92,32 +126,18 @@ impl CommonArgs {
         };
         let name = self.scene.as_ref().map_or("embedded default scene".into(), |p| p.display().to_string());
         let mut s = Scene::from_toml(&text).with_context(|| format!("scene {name}"))?;
-        positive("--viscosity", self.viscosity, "Pa·s")?;
-        positive("--end-time", self.end_time, "s")?;
-        positive("--dt", self.dt, "s")?;
-        if let Some(v) = self.viscosity {
-            s.flow.viscosity_pa_s = v;
+        set_positive(&mut s.flow.viscosity_pa_s, "--viscosity", self.viscosity, "Pa·s")?;
+        set_positive(&mut s.time.end_s, "--end-time", self.end_time, "s")?;
+        if self.end_time.is_some() {
+            s.time.average_from_s = s.time.average_from_s.min(0.5 * s.time.end_s);
         }
-        if let Some(v) = self.end_time {
-            s.time.end_s = v;
-            s.time.average_from_s = s.time.average_from_s.min(0.5 * v);
-        }
-        if let Some(v) = self.dt {
-            s.time.dt_s = v;
+        set_positive(&mut s.time.dt_s, "--dt", self.dt, "s")?;
+        own.apply(&mut s)?;
+        if self.no_cells {
+            s.cells.place.clear();
+            s.cells.rouleau.clear();
         }
         Ok(s)
-    }
-
-    /// The common scene options given on the command line (not allowed with `--resume`).
-    fn overrides(&self) -> Vec<&'static str> {
-        given(&[
-            (self.scene.is_some(), "--scene"),
-            (self.out.is_some(), "--out"),
-            (self.end_time.is_some(), "--end-time"),
-            (self.dt.is_some(), "--dt"),
-            (self.viscosity.is_some(), "--viscosity"),
-            (self.overwrite, "--overwrite"),
-        ])
     }
 }
 
@@ -167,17 +187,18 @@ impl Progress {
     }
 }
 
-/// Runs an app: `scene` builds the scene from the options (common and the app's own);
-/// `app_overrides` names the app's own scene options given (refused with `--resume`).
-/// Errors are printed on stderr and give exit status 1.
+/// Runs an app on its `embedded` default scene (or `--scene`), with the common options and the
+/// app's own (`own`); `given` names the scene options given on the command line ([`parse`]),
+/// refused with `--resume`. Errors are printed on stderr and give exit status 1.
 pub fn main(
     app: &'static str,
     common: &CommonArgs,
-    app_overrides: &[&'static str],
-    scene: impl FnOnce() -> Result<Scene>,
+    own: &impl SceneOptions,
+    given: &[String],
+    embedded: &str,
 ) -> ExitCode {
     let progress = Progress::new(app, common.quiet);
-    match execute(common, app_overrides, scene, &progress) {
+    match execute(common, own, given, embedded, &progress) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             progress.bar.abandon();
@@ -189,22 +210,21 @@ pub fn main(
 
 fn execute(
     common: &CommonArgs,
-    app_overrides: &[&'static str],
-    scene: impl FnOnce() -> Result<Scene>,
+    own: &impl SceneOptions,
+    given: &[String],
+    embedded: &str,
     progress: &Progress,
 ) -> Result<()> {
     let t0 = Instant::now();
     let mut run = match &common.resume {
         Some(dir) => {
-            let given: Vec<&str> =
-                common.overrides().into_iter().chain(app_overrides.iter().copied()).collect();
             anyhow::ensure!(
                 given.is_empty(),
                 "the argument '--resume <DIR>' cannot be used with {}: a resumed run continues its checkpointed scene",
                 given.join(", ")
             );
             progress.setting_up();
-            let solver = (common.solver != SolverKind::Auto).then_some(common.solver);
+            let solver = (common.solver != Solver::Auto).then_some(common.solver.into());
             let run =
                 Run::resume(dir, solver).with_context(|| format!("resuming the run in {}", dir.display()))?;
             progress.log(format!(
@@ -216,7 +236,7 @@ fn execute(
             run
         }
         None => {
-            let scene = scene()?;
+            let scene = common.scene(embedded, own)?;
             scene.validate().context("scene after command-line overrides")?;
             let out = common.out.clone().unwrap_or_else(|| PathBuf::from(&scene.output.dir));
             progress
@@ -228,7 +248,7 @@ fn execute(
                 }
             }
             progress.setting_up();
-            let solver = SolverOptions { kind: common.solver, ..Default::default() };
+            let solver = SolverOptions { kind: common.solver.into(), ..Default::default() };
             Run::new(scene, Some(out), &solver).context("setting up the run")?
         }
     };
@@ -251,12 +271,12 @@ fn execute(
     let total = run.total_steps();
     let every = (total / 20).max(1);
     let first = run.sim.steps;
-    let symbol = if run.scene.tube.is_some() { "µ_app" } else { "µ_eff" };
+    let symbol = if run.scene.tube().is_some() { "µ_app" } else { "µ_eff" };
     progress.start(first, total);
     while !run.finished() {
         let next = run.sim.steps + 1;
         let r = run.step().with_context(|| format!("step {next} (outputs in {})", out.display()))?;
-        let (time, mu, ead) = (r.time, r.mu_eff, r.adhesion_energy);
+        let (time, mu, ead) = (r.time, r.viscosity, r.adhesion_energy);
         let drift = r.relative_volumes.iter().map(|v| (v - 1.0).abs()).fold(0.0, f64::max);
         let radial = r.radial_distance.map(|d| format!("  r̄ = {d:.3} µm")).unwrap_or_default();
         let k = run.sim.steps;

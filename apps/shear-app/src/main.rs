@@ -9,20 +9,27 @@
 
 use std::process::ExitCode;
 
-use anyhow::Result;
-use clap::Parser;
-use ifem_app::{CommonArgs, positive};
+use anyhow::{Context, Result};
+
+use ifem_app::{CommonArgs, SceneOptions, set_positive};
 use ifem_core::scene::Scene;
 
 /// The embedded default scene.
 const DEFAULT_SCENE: &str = include_str!("../scenes/default.toml");
 
 /// Red cells in a sheared box: effective viscosity (eq. 20), adhesion energy, cell motion.
-#[derive(Debug, Parser)]
+#[derive(Debug, clap::Parser)]
 #[command(version, about)]
 struct Args {
     #[command(flatten)]
     common: CommonArgs,
+    #[command(flatten)]
+    own: BoxOptions,
+}
+
+/// The sheared box's own scene options.
+#[derive(Debug, clap::Args)]
+struct BoxOptions {
     /// Overrides flow.shear_rate_per_s (1/s).
     #[arg(long, allow_negative_numbers = true)]
     shear_rate: Option<f64>,
@@ -32,49 +39,35 @@ struct Args {
     /// Overrides domain.band_ratio (element size ratio outside/inside the refined band; 1 = uniform).
     #[arg(long, allow_negative_numbers = true)]
     band_refinement: Option<f64>,
-    /// Remove all cells (plasma only: µ_eff = µ).
-    #[arg(long)]
-    no_cells: bool,
 }
 
-impl Args {
-    fn overrides(&self) -> Vec<&'static str> {
-        ifem_app::given(&[
-            (self.shear_rate.is_some(), "--shear-rate"),
-            (self.elements.is_some(), "--elements"),
-            (self.band_refinement.is_some(), "--band-refinement"),
-            (self.no_cells, "--no-cells"),
-        ])
-    }
-
-    fn scene(&self) -> Result<Scene> {
-        let mut s = self.common.scene(DEFAULT_SCENE)?;
-        positive("--shear-rate", self.shear_rate, "1/s")?;
+impl SceneOptions for BoxOptions {
+    fn apply(&self, s: &mut Scene) -> Result<()> {
+        set_positive(&mut s.flow.shear_rate_per_s, "--shear-rate", self.shear_rate, "1/s")?;
+        if self.elements.is_none() && self.band_refinement.is_none() {
+            return Ok(());
+        }
+        let d =
+            s.domain_mut().context("--elements and --band-refinement need a sheared-box scene ([domain])")?;
         if let Some(r) = self.band_refinement {
             anyhow::ensure!(
                 r >= 1.0 && r.is_finite(),
                 "--band-refinement must be a finite ratio >= 1, got {r}"
             );
-            s.domain.band_ratio = r;
+            d.band_ratio = r;
         }
         if let Some(e) = &self.elements {
             anyhow::ensure!(
                 e.len() == 3 && e.iter().all(|&n| n >= 1),
                 "--elements needs three positive counts NX,NY,NZ, got {e:?}"
             );
-            s.domain.elements = [e[0], e[1], e[2]];
+            d.elements = [e[0], e[1], e[2]];
         }
-        if let Some(v) = self.shear_rate {
-            s.flow.shear_rate_per_s = v;
-        }
-        if self.no_cells {
-            ifem_app::remove_cells(&mut s);
-        }
-        Ok(s)
+        Ok(())
     }
 }
 
 fn main() -> ExitCode {
-    let args = Args::parse();
-    ifem_app::main("shear-app", &args.common, &args.overrides(), || args.scene())
+    let (args, given) = ifem_app::parse::<Args>();
+    ifem_app::main("shear-app", &args.common, &args.own, &given, DEFAULT_SCENE)
 }

@@ -109,8 +109,8 @@ fn shipped_scenes_parse_and_place_their_cells() {
         let placements = scene.placements().unwrap();
         assert!(!placements.is_empty(), "{}: no cells", path.display());
         let model = ifem_core::cells::CellModel::new(scene.membrane().unwrap()).unwrap();
-        let [lx, ly, lz] = scene.domain.size_um;
-        ifem_core::cells::check_placements(&model, &placements, 0.5 * ly, [lx, lz])
+        let g = scene.geometry();
+        ifem_core::cells::check_cells_fit(&model, &placements, &|p| g.forbidden(p, 0.0), g.periods())
             .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         let (effects, _) = ifem_core::effects::Effects::resolve(&scene, placements.len()).unwrap();
         assert!(effects.elasticity);

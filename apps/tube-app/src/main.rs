@@ -12,8 +12,8 @@
 use std::process::ExitCode;
 
 use anyhow::Result;
-use clap::Parser;
-use ifem_app::{CommonArgs, positive};
+use clap::ValueEnum;
+use ifem_app::{CommonArgs, SceneOptions, set_positive};
 use ifem_core::geometry::TubeDrive;
 use ifem_core::scene::Scene;
 
@@ -21,67 +21,59 @@ use ifem_core::scene::Scene;
 const DEFAULT_SCENE: &str = include_str!("../scenes/default.toml");
 
 /// Red cells in a tube: apparent viscosity (eq. 23), radial migration, cell-free layer.
-#[derive(Debug, Parser)]
+#[derive(Debug, clap::Parser)]
 #[command(version, about)]
 struct Args {
     #[command(flatten)]
     common: CommonArgs,
+    #[command(flatten)]
+    own: TubeOptions,
+}
+
+/// The tube's drive (`--drive`), [`TubeDrive`] on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum Drive {
+    /// The paper's: Poiseuille inflow, traction-free outlet.
+    Inflow,
+    /// Pressure-driven, periodic along the axis.
+    Periodic,
+}
+
+/// The tube's own scene options.
+#[derive(Debug, clap::Args)]
+struct TubeOptions {
     /// Overrides tube.mean_velocity_um_s (µm/s).
     #[arg(long, allow_negative_numbers = true)]
     mean_velocity: Option<f64>,
-    /// Overrides tube.drive: inflow (the paper's) or periodic (pressure-driven).
-    #[arg(long, value_parser = parse_drive)]
-    drive: Option<TubeDrive>,
+    /// Overrides tube.drive.
+    #[arg(long, value_enum)]
+    drive: Option<Drive>,
     /// Overrides tube.axial_elements.
     #[arg(long)]
     axial_elements: Option<usize>,
-    /// Remove all cells (plasma only: µ_app = µ up to the mesh's error, µ_rel = 1).
-    #[arg(long)]
-    no_cells: bool,
 }
 
-fn parse_drive(s: &str) -> Result<TubeDrive, String> {
-    match s {
-        "inflow" => Ok(TubeDrive::Inflow),
-        "periodic" => Ok(TubeDrive::Periodic),
-        other => Err(format!("unknown drive `{other}` (expected inflow or periodic)")),
-    }
-}
-
-impl Args {
-    fn overrides(&self) -> Vec<&'static str> {
-        ifem_app::given(&[
-            (self.mean_velocity.is_some(), "--mean-velocity"),
-            (self.drive.is_some(), "--drive"),
-            (self.axial_elements.is_some(), "--axial-elements"),
-            (self.no_cells, "--no-cells"),
-        ])
-    }
-
-    fn scene(&self) -> Result<Scene> {
-        let mut s = self.common.scene(DEFAULT_SCENE)?;
-        let Some(tube) = s.tube.as_mut() else {
+impl SceneOptions for TubeOptions {
+    fn apply(&self, s: &mut Scene) -> Result<()> {
+        let Some(tube) = s.tube_mut() else {
             anyhow::bail!("the scene has no [tube] table (a sheared-box scene is run by shear-app)");
         };
-        positive("--mean-velocity", self.mean_velocity, "µm/s")?;
-        if let Some(v) = self.mean_velocity {
-            tube.mean_velocity_um_s = v;
-        }
+        set_positive(&mut tube.mean_velocity_um_s, "--mean-velocity", self.mean_velocity, "µm/s")?;
         if let Some(d) = self.drive {
-            tube.drive = d;
+            tube.drive = match d {
+                Drive::Inflow => TubeDrive::Inflow,
+                Drive::Periodic => TubeDrive::Periodic,
+            };
         }
         if let Some(n) = self.axial_elements {
             anyhow::ensure!(n >= 1, "--axial-elements must be at least 1");
             tube.axial_elements = n;
         }
-        if self.no_cells {
-            ifem_app::remove_cells(&mut s);
-        }
-        Ok(s)
+        Ok(())
     }
 }
 
 fn main() -> ExitCode {
-    let args = Args::parse();
-    ifem_app::main("tube-app", &args.common, &args.overrides(), || args.scene())
+    let (args, given) = ifem_app::parse::<Args>();
+    ifem_app::main("tube-app", &args.common, &args.own, &given, DEFAULT_SCENE)
 }

@@ -17,6 +17,7 @@ use serde::Serialize;
 use crate::CoreError;
 use crate::coupling::Integrator;
 use crate::scene::{EffectName, EffectsChoice, IntegratorChoice, Scene};
+use ifem_rkpm::material::Material;
 
 /// Standard gravity (µm/s²).
 pub const GRAVITY_UM_S2: f64 = 9.81e6;
@@ -66,7 +67,7 @@ impl Numbers {
         let (u, l) = scene.reynolds_scales();
         let a = scene.cells.radius_um;
         let m = scene.material()?;
-        let shear_modulus = 2.0 * (m.c1 + m.c2);
+        let shear_modulus = m.shear_modulus();
         let de = scene.aggregation.as_ref().map_or(0.0, |a| a.de_uj_per_m2);
         let drho = (scene.cells.density_g_cm3 - scene.flow.density_g_cm3).abs() * 1e-9;
         Ok(Self {
@@ -134,7 +135,7 @@ impl Effects {
                         ),
                     ));
                 }
-                let (needed, what): (&[EffectName], &str) = match &scene.tube {
+                let (needed, what): (&[EffectName], &str) = match scene.tube() {
                     None => (
                         &[EffectName::Walls, EffectName::Periodicity],
                         "the shear box needs moving walls and periodic x and z",

@@ -15,8 +15,8 @@ use ifem_fluid::observables::{
 use ifem_fluid::problem::Discretization;
 use ifem_fluid::{Axis, BoundaryConditions, BoxMesh, FlowField};
 
-use crate::CoreError;
 use crate::transfer::PeriodicAxis;
+use crate::{CoreError, positive};
 
 /// The sheared box of the paper's §3 (Fig. 4b): `[0, Lx] × [−H/2, H/2] × [−Lz/2, Lz/2]`, walls
 /// `y = ±H/2` moving at `±γ̇ H/2` along x, periodic in x and z.
@@ -136,37 +136,37 @@ impl From<Tube> for Geometry {
     }
 }
 
-pub(crate) fn check_positive(field: &str, v: f64, unit: &str) -> Result<(), CoreError> {
-    if v > 0.0 && v.is_finite() {
-        Ok(())
-    } else {
-        Err(CoreError::invalid(field, format!("must be positive and finite ({unit}), got {v}")))
-    }
-}
-
 impl Geometry {
     /// Checks the parameters (the error names the scene field).
     pub fn validate(&self) -> Result<(), CoreError> {
         match self {
             Geometry::Shear(b) => {
-                check_positive("flow.shear_rate_per_s", b.shear_rate, "1/s")?;
-                check_positive("flow.viscosity_pa_s", b.viscosity, "Pa·s")?;
+                positive("flow.shear_rate_per_s", b.shear_rate, "1/s")?;
+                positive("flow.viscosity_pa_s", b.viscosity, "Pa·s")?;
                 for (i, &l) in b.size.iter().enumerate() {
-                    check_positive(&format!("domain.size_um[{i}]"), l, "µm")?;
+                    positive(&format!("domain.size_um[{i}]"), l, "µm")?;
                 }
                 if b.elements.contains(&0) {
                     return Err(CoreError::invalid("domain.elements", "need at least one element per axis"));
                 }
             }
             Geometry::Tube(t) => {
-                check_positive("tube.diameter_um", t.diameter, "µm")?;
-                check_positive("tube.length_um", t.length, "µm")?;
-                check_positive("tube.mean_velocity_um_s", t.mean_velocity, "µm/s")?;
-                check_positive("flow.viscosity_pa_s", t.viscosity, "Pa·s")?;
+                positive("tube.diameter_um", t.diameter, "µm")?;
+                positive("tube.length_um", t.length, "µm")?;
+                positive("tube.mean_velocity_um_s", t.mean_velocity, "µm/s")?;
+                positive("flow.viscosity_pa_s", t.viscosity, "Pa·s")?;
                 t.mesh().validate()?;
             }
         }
         Ok(())
+    }
+
+    /// The scene field that sets the mesh (named by errors about the mesh).
+    pub fn mesh_field(&self) -> &'static str {
+        match self {
+            Geometry::Shear(_) => "domain.elements",
+            Geometry::Tube(_) => "tube",
+        }
     }
 
     /// Volume of the domain (µm³): the box, or the tube's π R² L.

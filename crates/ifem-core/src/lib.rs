@@ -1,8 +1,33 @@
 //! The immersed finite element coupling of ifem-blood (paper §2.3): the delta-function transfer
 //! between cell particles and plasma nodes ([`transfer`], eqs. 18–19), the cells of a run
 //! ([`cells`]), the coupled step with its semi-implicit treatment of the stiff elastic forces
-//! ([`coupling`], eqs. 12–17), scene files ([`scene`]), effects and dimensionless numbers
-//! ([`effects`]) and runs with their observables ([`run`]).
+//! ([`coupling`], eqs. 12–17), the flow domains ([`geometry`]), scene files ([`scene`]), effects
+//! and dimensionless numbers ([`effects`]), runs with their observables ([`run`]), outputs
+//! ([`output`]) and checkpoints ([`checkpoint`]).
+//!
+//! # How a step flows
+//!
+//! 1. **Scene → set-up.** A [`scene::Scene`] (TOML, `scene/`) gives the region (`[domain]` or
+//!    `[tube]`), the plasma, the time stepping, the cells and the aggregation; [`run::Run::new`]
+//!    (`run.rs`) resolves the effects (`effects.rs`) and builds a [`coupling::Simulation`]
+//!    (`coupling/mod.rs`): the [`geometry::Geometry`] and its mesh and boundary conditions
+//!    (`geometry.rs`), the Stokes operator prepared once ([`ifem_fluid::StokesFlow`]), the cells
+//!    placed and checked ([`cells::CellSet`], `cells/`; `coupling/admission.rs`: resolution, wall
+//!    clearance), the transfer's search structure (`transfer.rs`) and the implicit term resolved
+//!    ([`coupling::Implicit`], `coupling/implicit.rs`).
+//! 2. **One step** ([`coupling::Simulation::step`], `coupling/step.rs`): forces at the
+//!    particles (elastic eq. 14, tethers, buoyancy, aggregation eq. 15: `cells/set.rs`) →
+//!    spread to the fluid nodes with `Wᵀ` (eq. 19, `transfer.rs`) → the implicit term `K̃` for the
+//!    step (`coupling/implicit.rs`), its stability measured and α raised when due
+//!    (`coupling/stability.rs`) → the Stokes solve (eqs. 16–17, `ifem-fluid`) → the velocity
+//!    interpolated at the particles with `W` (eq. 18) → the particles moved, rigid part exactly
+//!    (`cells/set.rs`).
+//! 3. **Observables** ([`coupling::StepReport`], `coupling/record.rs`): the viscosity observable
+//!    of the region (µ_eff of eq. 20 or µ_app of eq. 23, `geometry.rs`), energies, volumes,
+//!    centres, axes, spins, the tube's radial distance and cell-free layer.
+//! 4. **Outputs** ([`run::Run::step`], `run.rs`): the CSV row, ParaView frames
+//!    (`output/fields.rs`, `output/vtk.rs`), checkpoints (`checkpoint.rs`); at the end the plots
+//!    (`output/plot.rs`) and the summary. A failed step restores and writes the last good state.
 //!
 //! A scene in a few lines (plasma only here, so µ_eff is the plasma viscosity):
 //!
@@ -92,6 +117,44 @@ pub enum CoreError {
         /// The system's reason.
         reason: String,
     },
+    /// The mesh is too coarse for the transfer kernel at a cell: the support (1.6 × the local
+    /// element extent) exceeds the cell radius, so the delta function (eqs. 18–19) would smear
+    /// the cell's forces over more than the cell.
+    #[error(
+        "invalid `{field}`: mesh too coarse for the transfer kernel at cell {cell}: its support along {axis} is {support:.3} µm ({factor} × the local element size {element:.3} µm), more than the cell radius {radius} µm; refine the mesh to elements of at most {needed:.3} µm there"
+    )]
+    MeshTooCoarse {
+        /// The scene field that sets the mesh.
+        field: &'static str,
+        /// The cell.
+        cell: usize,
+        /// The axis (`x`, `y` or `z`).
+        axis: char,
+        /// The kernel support along that axis (µm).
+        support: f64,
+        /// Support over element size.
+        factor: f64,
+        /// The local element size (µm).
+        element: f64,
+        /// The cell radius (µm).
+        radius: f64,
+        /// The largest element size that fits (µm).
+        needed: f64,
+    },
+    /// A cell whose stiffened region reaches a node of prescribed velocity: the wall would hold it.
+    #[error(
+        "invalid `cells[{cell}]`: cell {cell} is too close to a wall for this mesh: its particle at {} µm stiffens an element with the wall node {} µm, so the wall would hold the cell; keep about 2.6 local element sizes between cell and wall (move the cell or refine the mesh near the wall)",
+        point(.particle),
+        point(.wall_node)
+    )]
+    TooCloseToWall {
+        /// The cell.
+        cell: usize,
+        /// The particle whose support reaches the wall (µm).
+        particle: [f64; 3],
+        /// The wall node (µm).
+        wall_node: [f64; 3],
+    },
     /// A cell reached a part of the domain it may not enter (the outlet of a tube with inflow).
     #[error(
         "run stopped at step {step} (t = {time:.6e} s): cell {cell} {reason}; lengthen the tube, shorten the run or use the periodic drive"
@@ -106,20 +169,102 @@ pub enum CoreError {
         /// Where it went.
         reason: String,
     },
-    /// NaN or divergence detected during a run.
-    #[error("run diverged at step {step} (t = {time:.6e} s): {cause}")]
+    /// A step produced a state that must not be carried forward.
+    #[error(
+        "run diverged at step {step} (t = {time:.6e} s): {cause}{}",
+        .last_good.as_ref().map(|s| format!("; {s}")).unwrap_or_default()
+    )]
     Diverged {
         /// Step index.
         step: usize,
         /// Time (s).
         time: f64,
         /// What was detected.
-        cause: String,
+        cause: Divergence,
+        /// Where the last good state went (a run with an output directory), or why it could not.
+        last_good: Option<String>,
     },
+}
+
+/// Why a step diverged ([`CoreError::Diverged`]).
+#[derive(Debug, Error)]
+pub enum Divergence {
+    /// NaN or infinity in the named quantity.
+    #[error("non-finite {0}")]
+    NonFinite(&'static str),
+    /// The measured stability number stays ≥ 2 although α was raised: the unstable mode is not
+    /// the cells' elasticity (the aggregation between cells, which no per-cell stiffness touches).
+    #[error(
+        "the coupling is unstable at dt = {dt} s (stability number {stability:.3} ≥ 2 at α = {alpha:.3}, and raising α does not lower it: the aggregation between cells is too stiff for this step); reduce time.dt_s"
+    )]
+    Unstable {
+        /// The step (s).
+        dt: f64,
+        /// λ_max(Δt B⁻¹ K_f).
+        stability: f64,
+        /// The factor α of the implicit stiffness.
+        alpha: f64,
+    },
+    /// A cell's enclosed volume left its bound (`time.max_volume_drift`).
+    #[error(
+        "cell {cell} changed its volume by {:+.2} % (bound {} %): {}",
+        100.0 * .change,
+        100.0 * .bound,
+        volume_reason(.unstable)
+    )]
+    VolumeBound {
+        /// The cell.
+        cell: usize,
+        /// V/V₀ − 1.
+        change: f64,
+        /// The bound on |V/V₀ − 1|.
+        bound: f64,
+        /// The last stability number and α when they say the step was unstable.
+        unstable: Option<(f64, f64)>,
+    },
+    /// The solid failed (a cell torn inside out) while the last stability number was ≥ 2.
+    #[error("{error}: {}", unstable_reason(*.stability, *.alpha))]
+    Torn {
+        /// What the solid reported.
+        error: Box<CoreError>,
+        /// The last stability number.
+        stability: f64,
+        /// α.
+        alpha: f64,
+    },
+    /// Another error stopped the step.
+    #[error("{0}")]
+    Failed(Box<CoreError>),
+}
+
+fn point(p: &[f64; 3]) -> String {
+    format!("({:.3}, {:.3}, {:.3})", p[0], p[1], p[2])
+}
+
+fn unstable_reason(stability: f64, alpha: f64) -> String {
+    format!(
+        "the coupling is unstable (stability number {stability:.3} ≥ 2 at α = {alpha:.3}); raise time.stiffening or leave adapt_stiffening on"
+    )
+}
+
+fn volume_reason(unstable: &Option<(f64, f64)>) -> String {
+    match unstable {
+        Some((l, a)) => unstable_reason(*l, *a),
+        None => "a cell closer to a wall or another cell than the transfer support (1.6 fluid elements) is torn by the flow there; refine the mesh or move the cell".into(),
+    }
 }
 
 impl CoreError {
     pub(crate) fn invalid(field: &str, reason: impl Into<String>) -> Self {
         CoreError::Invalid { field: field.into(), reason: reason.into() }
+    }
+}
+
+/// `v` if it is positive and finite, else the error naming `field` and its `unit`.
+pub(crate) fn positive(field: &str, v: f64, unit: &str) -> Result<f64, CoreError> {
+    if v > 0.0 && v.is_finite() {
+        Ok(v)
+    } else {
+        Err(CoreError::invalid(field, format!("must be positive and finite ({unit}), got {v}")))
     }
 }

@@ -5,9 +5,9 @@
 
 use std::sync::Arc;
 
-use ifem_core::CoreError;
-use ifem_core::cells::{CellModel, Placement};
-use ifem_core::coupling::{CellSpec, Integrator, ShearBox, Simulation, StepOptions};
+use ifem_core::cells::{CellModel, CellSpec, Placement};
+use ifem_core::coupling::{Integrator, ShearBox, Simulation, StepOptions};
+use ifem_core::{CoreError, Divergence};
 use ifem_fluid::SolverOptions;
 use ifem_rkpm::cell::{EvansFung, MembraneParams};
 use ifem_rkpm::material::{MooneyRivlin, Stiffness};
@@ -58,12 +58,15 @@ fn no_cells_gives_the_plasma_viscosity_and_does_no_solid_work() {
     let mut s = sim(0.5, None, None, StepOptions::default()).unwrap();
     for _ in 0..3 {
         let r = s.step().unwrap();
-        assert!((r.mu_eff / 1e-3 - 1.0).abs() < 1e-9, "mu_eff = {}", r.mu_eff);
+        assert!((r.viscosity / 1e-3 - 1.0).abs() < 1e-9, "mu_eff = {}", r.viscosity);
     }
     assert_eq!(s.counters.transfers, 0);
     assert_eq!(s.counters.solid_evaluations, 0);
     assert_eq!(s.counters.neighbour_searches, 0);
     assert_eq!(s.counters.fluid_solves, 1, "the plain operator is solved once");
+    // nothing is stiff and nothing pushes: values, not panics
+    assert_eq!(s.stability_number().unwrap(), 0.0);
+    assert_eq!(s.force_balance().unwrap(), ([0.0; 3], [0.0; 3]));
 }
 
 #[test]
@@ -140,7 +143,7 @@ fn effects_that_are_off_cost_nothing() {
 }
 
 fn no_interpenetration(model: &CellModel, s: &Simulation) {
-    let cells = s.cells.as_ref().unwrap();
+    let cells = s.cells().unwrap();
     let shape = &model.membrane.params.shape;
     for (a, xa) in cells.positions.iter().enumerate() {
         for (b, xb) in cells.positions.iter().enumerate() {
@@ -158,7 +161,7 @@ fn run_hard_case(s: &mut Simulation, steps: usize) -> f64 {
     let mut drift: f64 = 0.0;
     for k in 0..steps {
         let r = s.step().unwrap_or_else(|e| panic!("step {k}: {e}"));
-        assert!(r.mu_eff.is_finite() && r.elastic_energy.is_finite() && r.adhesion_energy.is_finite());
+        assert!(r.viscosity.is_finite() && r.elastic_energy.is_finite() && r.adhesion_energy.is_finite());
         for v in &r.relative_volumes {
             drift = drift.max((v - 1.0).abs());
         }
@@ -307,7 +310,7 @@ fn an_anchored_cell_does_not_rotate() {
             ..spec(&model, MooneyRivlin::preset(Stiffness::Soft), pl.clone())
         };
         let mut s = sim(3.0, Some(cells), None, StepOptions { dt: 0.01, ..Default::default() }).unwrap();
-        let n_tethers = s.cells.as_ref().unwrap().tethers.len();
+        let n_tethers = s.cells().unwrap().tethers.len();
         let mut last = None;
         for _ in 0..10 {
             last = Some(s.step().unwrap());
@@ -341,9 +344,11 @@ fn a_volume_drift_beyond_the_bound_stops_the_run() {
     let mut s =
         sim(3.0, Some(spec(&model, MooneyRivlin::preset(Stiffness::Normal), pl)), None, opts).unwrap();
     match s.step() {
-        Err(CoreError::Diverged { step, cause, .. }) => {
-            assert_eq!(step, 1);
-            assert!(cause.contains("cell 0") && cause.contains("volume"), "{cause}");
+        Err(CoreError::Diverged {
+            step, cause: Divergence::VolumeBound { cell, change, bound, .. }, ..
+        }) => {
+            assert_eq!((step, cell), (1, 0));
+            assert!(change.abs() > bound && bound == 1e-12, "{change} {bound}");
         }
         other => panic!("expected a stop, got {other:?}"),
     }
@@ -380,11 +385,42 @@ fn the_rigid_tie_keeps_a_sphere_near_its_size_and_the_element_form_does_not() {
         let phi = model
             .enclosed_volume(&model.place(&Placement::new([9.0, 0.0, 0.0], [0.0, 1.0, 0.0]).unwrap()))
             / 18.0f64.powi(3);
-        let intrinsic = (r.mu_eff / 1e-3 - 1.0) / phi;
+        let intrinsic = (r.viscosity / 1e-3 - 1.0) / phi;
         3.0 * ((intrinsic / 2.5).cbrt() - 1.0) / 1.5
     };
     let tie = radius_excess(StiffeningForm::RigidTie);
     let element = radius_excess(StiffeningForm::ElementViscosity);
     assert!(tie > 0.8 && tie < 1.4, "rigid tie: r_eff − r = {tie:.2} h");
     assert!(element > 2.4, "element viscosity: r_eff − r = {element:.2} h");
+}
+
+#[test]
+fn admission_errors_are_typed() {
+    let model = small_cell(EvansFung::paper());
+    let centred = vec![Placement::new([12.0, 0.0, 0.0], [0.0, 1.0, 0.0]).unwrap()];
+    let cells = spec(&model, MooneyRivlin::preset(Stiffness::Normal), centred);
+    // 6 µm elements: the kernel support (9.6 µm) exceeds the cell radius
+    match Simulation::new(
+        shear(1.0, [4, 4, 4]),
+        Some(cells),
+        None,
+        StepOptions::default(),
+        &SolverOptions::default(),
+    ) {
+        Err(CoreError::MeshTooCoarse { field, cell, support, radius, .. }) => {
+            assert_eq!((field, cell), ("domain.elements", 0));
+            assert!(support > radius, "{support} {radius}");
+        }
+        other => panic!("expected MeshTooCoarse, got {:?}", other.err()),
+    }
+    // a disc 1.7 µm below the wall of a 1.33 µm mesh: its stiffened elements reach the wall
+    let near = vec![Placement::new([12.0, 5.0, 0.0], [0.0, 1.0, 0.0]).unwrap()];
+    let cells = spec(&model, MooneyRivlin::preset(Stiffness::Normal), near);
+    match sim(1.0, Some(cells), None, StepOptions::default()) {
+        Err(CoreError::TooCloseToWall { cell, wall_node, .. }) => {
+            assert_eq!(cell, 0);
+            assert_eq!(wall_node[1].abs(), 0.5 * BOX[1], "the node is on a wall: {wall_node:?}");
+        }
+        other => panic!("expected TooCloseToWall, got {:?}", other.err()),
+    }
 }

@@ -2,7 +2,7 @@
 //! cells that overlap each other or a wall, or lie outside the box, are refused before a run.
 
 use ifem_core::CoreError;
-use ifem_core::cells::{CellModel, check_placements};
+use ifem_core::cells::{CellModel, Placement, check_cells_fit};
 use ifem_core::effects::Effects;
 use ifem_core::scene::Scene;
 
@@ -16,7 +16,7 @@ fn err(text: &str) -> String {
 #[test]
 fn defaults_are_the_papers() {
     let s = Scene::from_toml("").unwrap();
-    assert_eq!(s.domain.size_um, [32.0, 20.0, 10.0]);
+    assert_eq!(s.domain().unwrap().size_um, [32.0, 20.0, 10.0]);
     assert_eq!(s.flow.viscosity_pa_s, 1e-3);
     assert_eq!(s.time.dt_s, 1e-3);
     assert_eq!(s.cells.nodes, 1743);
@@ -69,6 +69,12 @@ fn bad_values_name_the_field() {
     }
 }
 
+/// The placement check in the paper's box (walls at ±10 µm, periodic x and z).
+fn fits_the_paper_box(model: &CellModel, placements: &[Placement]) -> Result<(), CoreError> {
+    let g = Scene::default().geometry();
+    check_cells_fit(model, placements, &|p| g.forbidden(p, 0.0), g.periods())
+}
+
 #[test]
 fn overlapping_cells_and_walls_are_refused() {
     let model =
@@ -76,34 +82,19 @@ fn overlapping_cells_and_walls_are_refused() {
     let place = |text: &str| Scene::from_toml(text).unwrap().placements().unwrap();
     // paper spacing: fine
     let ok = place("[[cells.rouleau]]\ncount = 5\nspacing_um = 3.96");
-    check_placements(&model, &ok, 10.0, [32.0, 10.0]).unwrap();
+    fits_the_paper_box(&model, &ok).unwrap();
     // spacing below the rim thickness (3.29 µm): the rims overlap
-    let e = check_placements(
-        &model,
-        &place("[[cells.rouleau]]\ncount = 2\nspacing_um = 3.0"),
-        10.0,
-        [32.0, 10.0],
-    )
-    .unwrap_err()
-    .to_string();
+    let e = fits_the_paper_box(&model, &place("[[cells.rouleau]]\ncount = 2\nspacing_um = 3.0"))
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("overlap"), "{e}");
     // six cells at 3.96 µm do not fit between walls 20 µm apart
-    let e = check_placements(
-        &model,
-        &place("[[cells.rouleau]]\ncount = 6\nspacing_um = 3.96"),
-        10.0,
-        [32.0, 10.0],
-    )
-    .unwrap_err()
-    .to_string();
+    let e = fits_the_paper_box(&model, &place("[[cells.rouleau]]\ncount = 6\nspacing_um = 3.96"))
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("wall"), "{e}");
     // a cell overlapping the periodic image of another
-    let e = check_placements(
-        &model,
-        &place("[[cells.place]]\ncenter_um = [0.5, 0.0, 0.0]\naxis = [1.0, 0.0, 0.0]\n[[cells.place]]\ncenter_um = [31.5, 0.0, 0.0]\naxis = [1.0, 0.0, 0.0]"),
-        10.0,
-        [32.0, 10.0],
-    )
+    let e = fits_the_paper_box(&model, &place("[[cells.place]]\ncenter_um = [0.5, 0.0, 0.0]\naxis = [1.0, 0.0, 0.0]\n[[cells.place]]\ncenter_um = [31.5, 0.0, 0.0]\naxis = [1.0, 0.0, 0.0]"))
     .unwrap_err();
     assert!(matches!(e, CoreError::Invalid { .. }) && e.to_string().contains("periodic image"), "{e}");
 }

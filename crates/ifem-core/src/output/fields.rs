@@ -32,7 +32,7 @@ pub fn fluid_grid(sim: &Simulation) -> Result<Option<UnstructuredGrid>, CoreErro
 
 /// The cells frame of the current state (`None` without cells).
 pub fn cells_grid(sim: &Simulation) -> Result<Option<UnstructuredGrid>, CoreError> {
-    let Some(cells) = sim.cells.as_ref() else { return Ok(None) };
+    let Some(cells) = sim.cells() else { return Ok(None) };
     let model = &cells.model;
     let (n, ns) = (model.n_nodes(), model.n_surface());
     let fields = sim.last_fields();

@@ -13,101 +13,23 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
 
-use serde::Serialize;
-
 use ifem_fluid::{SolverKind, SolverOptions};
 
-use crate::CoreError;
-use crate::cells::CellModel;
+use crate::cells::{CellModel, CellSpec};
 use crate::checkpoint::{self, Checkpoint, RunState};
-use crate::coupling::{Breakdown, CellSpec, Counters, Integrator, SimState, Simulation, StepReport};
+use crate::coupling::{SimState, Simulation, StepReport};
 use crate::effects::{Effects, GRAVITY_UM_S2, Numbers};
-use crate::geometry::{Geometry, radial_average_distance};
+use crate::geometry::Geometry;
 use crate::output::fields::{cells_grid, fluid_grid};
 use crate::output::vtk::{PvdEntry, pvd_xml};
 use crate::output::{plot, prepare_dir, write_atomic};
-use crate::scene::{RangeName, Scene};
+use crate::scene::Scene;
+use crate::{CoreError, Divergence};
 
-/// Fluid nodes of the paper's Table 1 mesh.
-pub const PAPER_TABLE1_NODES: usize = 88_200;
+mod summary;
 
-/// The end-of-run summary.
-#[derive(Debug, Clone, Serialize)]
-pub struct Summary {
-    /// Scene title.
-    pub title: String,
-    /// Which parameters were used (printed paper values or coarse-grained, and deviations).
-    pub parameter_set: String,
-    /// µ_eff of eq. 20 averaged over `t ≥ average_from_s` (Pa·s).
-    pub mu_eff_pa_s: f64,
-    /// Plasma viscosity (Pa·s).
-    pub mu_plasma_pa_s: f64,
-    /// µ_eff / µ.
-    pub mu_relative: f64,
-    /// Adhesion energy at the end (aJ).
-    pub adhesion_energy_final: f64,
-    /// Largest |V/V0 − 1| of any cell at any step.
-    pub max_volume_drift: f64,
-    /// Steps taken.
-    pub steps: usize,
-    /// Wall-clock seconds per step.
-    pub seconds_per_step: f64,
-    /// Simulated time (s).
-    pub time_s: f64,
-    /// Cells.
-    pub cells: usize,
-    /// Haematocrit (enclosed cell volume / domain volume).
-    pub haematocrit: f64,
-    /// Fluid mesh nodes.
-    pub mesh_nodes: usize,
-    /// Shear rate (1/s).
-    pub shear_rate_per_s: f64,
-    /// Time step (s).
-    pub dt_s: f64,
-    /// Integrator used.
-    pub integrator: Integrator,
-    /// Final factor α of the implicit stiffness.
-    pub stiffening: f64,
-    /// Last stability number λ_max(Δt B⁻¹ K_f) (< 2 stable).
-    pub stability_number: Option<f64>,
-    /// Dimensionless numbers.
-    pub numbers: Numbers,
-    /// Effect decisions.
-    pub effects: Vec<String>,
-    /// Work done.
-    pub counters: Counters,
-    /// Seconds per part.
-    pub breakdown: Breakdown,
-    /// `"shear box"` or `"tube"`.
-    pub geometry: String,
-    /// Tube results (absent for the box).
-    #[serde(flatten)]
-    pub tube: Option<TubeSummary>,
-}
-
-/// What a tube run measured (paper §3.4).
-#[derive(Debug, Clone, Serialize)]
-pub struct TubeSummary {
-    /// Apparent viscosity of eq. 23, averaged over `t ≥ average_from_s` (Pa·s).
-    pub mu_app_pa_s: f64,
-    /// Relative viscosity μ_app / μ_app(plasma alone, same mesh): the mesh's own error in eq. 23
-    /// (polygonal section, discrete flow rate) cancels.
-    pub mu_rel: f64,
-    /// μ_app of plasma alone on the same mesh (Pa·s): μ up to the discretization error.
-    pub mu_app_plasma_pa_s: f64,
-    /// Radial average distance of the cells at the start (µm).
-    pub radial_distance_initial_um: f64,
-    /// Radial average distance of the cells at the end (µm, Fig. 20a).
-    pub radial_distance_final_um: f64,
-    /// Cell-free layer thickness at the end (µm).
-    pub cell_free_layer_um: f64,
-    /// Flow rate at the end (µm³/s).
-    pub flow_rate_um3_s: f64,
-    /// Tube diameter (µm).
-    pub diameter_um: f64,
-    /// Drive.
-    pub drive: crate::geometry::TubeDrive,
-}
+use summary::parameter_set;
+pub use summary::{PAPER_TABLE1_NODES, Summary, TubeSummary};
 
 /// A scene being run.
 pub struct Run {
@@ -302,7 +224,7 @@ impl Run {
             Err(e) => return Err(self.stop_with_last_good(before, e)),
         };
         self.state.stepping_seconds += t0.elapsed().as_secs_f64();
-        self.state.mu_history.push((r.time, r.mu_eff));
+        self.state.mu_history.push((r.time, r.viscosity));
         self.state.adhesion_history.push((r.time, r.adhesion_energy));
         if let Some(d) = r.radial_distance {
             self.state.radial_history.push((r.time, d));
@@ -331,7 +253,8 @@ impl Run {
             return CoreError::Diverged {
                 step: before.steps + 1,
                 time: self.sim.time,
-                cause: format!("{e}; the last good state could not be restored: {r}"),
+                cause: Divergence::Failed(Box::new(e)),
+                last_good: Some(format!("the last good state could not be restored: {r}")),
             };
         }
         let saved = self.write_checkpoint().and_then(|_| self.write_fields("last_good", false));
@@ -346,13 +269,14 @@ impl Run {
             Err(w) => format!("writing the last good state failed too: {w}"),
         };
         match e {
-            CoreError::Diverged { step, time, cause } => {
-                CoreError::Diverged { step, time, cause: format!("{cause}; {note}") }
+            CoreError::Diverged { step, time, cause, .. } => {
+                CoreError::Diverged { step, time, cause, last_good: Some(note) }
             }
             other => CoreError::Diverged {
                 step: before.steps + 1,
                 time: before.time + self.scene.time.dt_s,
-                cause: format!("{other}; {note}"),
+                cause: Divergence::Failed(Box::new(other)),
+                last_good: Some(note),
             },
         }
     }
@@ -361,7 +285,7 @@ impl Run {
         let (Some(w), Some(r)) = (self.csv.as_mut(), self.state.last.as_ref()) else { return Ok(()) };
         let mut line = format!(
             "{},{:.9e},{:.12e},{:.9e},{:.9e}",
-            self.sim.steps, r.time, r.mu_eff, r.adhesion_energy, r.elastic_energy
+            self.sim.steps, r.time, r.viscosity, r.adhesion_energy, r.elastic_energy
         );
         if let Geometry::Tube(_) = self.sim.geometry {
             let f = |v: Option<f64>| v.map_or("nan".to_string(), |v| format!("{v:.9e}"));
@@ -439,67 +363,6 @@ impl Run {
         Ok(())
     }
 
-    /// The summary so far.
-    pub fn summary(&self) -> Summary {
-        let from = self.scene.time.average_from_s;
-        let history = &self.state.mu_history;
-        let window: Vec<f64> = history.iter().filter(|(t, _)| *t >= from - 1e-12).map(|(_, m)| *m).collect();
-        let mu = if window.is_empty() {
-            history.last().map_or(f64::NAN, |m| m.1)
-        } else {
-            window.iter().sum::<f64>() / window.len() as f64
-        };
-        let box_volume = self.sim.geometry.volume();
-        let cell_volume = self.sim.cells.as_ref().map_or(0.0, |c| c.model.membrane.enclosed_volume());
-        let steps = self.sim.steps;
-        let last = self.state.last.as_ref();
-        Summary {
-            title: self.scene.title.clone(),
-            parameter_set: self.parameter_set.clone(),
-            mu_eff_pa_s: mu,
-            mu_plasma_pa_s: self.scene.flow.viscosity_pa_s,
-            mu_relative: mu / self.scene.flow.viscosity_pa_s,
-            adhesion_energy_final: last.map_or(0.0, |r| r.adhesion_energy),
-            max_volume_drift: self.state.max_drift,
-            steps,
-            seconds_per_step: if steps > 0 { self.state.stepping_seconds / steps as f64 } else { 0.0 },
-            time_s: self.sim.time,
-            cells: self.sim.n_cells(),
-            haematocrit: self.sim.n_cells() as f64 * cell_volume / box_volume,
-            mesh_nodes: self.sim.flow.disc.mesh.n_nodes(),
-            shear_rate_per_s: self.scene.shear_rate_scale(),
-            dt_s: self.scene.time.dt_s,
-            integrator: self.effects.integrator,
-            stiffening: last.map_or(self.sim.options.stiffening, |r| r.stiffening),
-            stability_number: last.and_then(|r| r.stability_number),
-            numbers: self.numbers,
-            effects: self.effects.reasons.clone(),
-            counters: self.sim.counters,
-            breakdown: self.sim.breakdown,
-            geometry: match self.sim.geometry {
-                Geometry::Shear(_) => "shear box".into(),
-                Geometry::Tube(_) => "tube".into(),
-            },
-            tube: match self.sim.geometry {
-                Geometry::Tube(t) => {
-                    let plasma = self.sim.plasma_observable.unwrap_or(f64::NAN);
-                    Some(TubeSummary {
-                        mu_app_pa_s: mu,
-                        mu_rel: mu / plasma,
-                        mu_app_plasma_pa_s: plasma,
-                        radial_distance_initial_um: radial_average_distance(self.sim.initial_centers()),
-                        radial_distance_final_um: last.and_then(|r| r.radial_distance).unwrap_or(f64::NAN),
-                        cell_free_layer_um: last.and_then(|r| r.cell_free_layer).unwrap_or(f64::NAN),
-                        flow_rate_um3_s: last.and_then(|r| r.flow_rate).unwrap_or(f64::NAN),
-                        diameter_um: t.diameter,
-                        drive: t.drive,
-                    })
-                }
-                Geometry::Shear(_) => None,
-            },
-        }
-    }
-
     /// Wall-clock seconds since set-up finished.
     pub fn elapsed(&self) -> f64 {
         self.started.elapsed().as_secs_f64()
@@ -556,44 +419,4 @@ impl Run {
 fn push_frame(frames: &mut Vec<PvdEntry>, time: f64, file: String) {
     frames.retain(|f| f.time < time - 1e-12);
     frames.push(PvdEntry { time, file });
-}
-
-/// Describes the parameter set: aggregation printed or coarse-grained, stiffness, and where the
-/// run departs from the paper's Table 1 values.
-fn parameter_set(scene: &Scene, sim: &Simulation, aggregation: bool) -> String {
-    let agg = match (&scene.aggregation, aggregation) {
-        (Some(a), true) if a.range == RangeName::CoarseGrained => format!(
-            "coarse-grained aggregation (Morse De = {} µJ/m², range {} µm, cutoff {} µm)",
-            a.de_uj_per_m2, a.coarse_grained_width_um, a.cutoff_um
-        ),
-        (Some(a), true) => format!(
-            "paper printed values (Morse De = {} µJ/m², β = {} 1/nm, r0 = {} nm, cutoff {} µm)",
-            a.de_uj_per_m2, a.beta_per_nm, a.r0_nm, a.cutoff_um
-        ),
-        _ => "paper printed values (no aggregation)".into(),
-    };
-    let m = scene.material().map(|m| (m.c1, m.c2)).unwrap_or((f64::NAN, f64::NAN));
-    let mesh = match &scene.tube {
-        Some(t) => format!(
-            "tube D = {} µm, L = {} µm, {:?} drive, ū = {} µm/s; fluid mesh {} nodes (paper Table 3: 25,098–75,678)",
-            t.diameter_um,
-            t.length_um,
-            t.drive,
-            t.mean_velocity_um_s,
-            sim.flow.disc.mesh.n_nodes()
-        ),
-        None => {
-            format!("fluid mesh {} nodes (paper Table 1: {PAPER_TABLE1_NODES})", sim.flow.disc.mesh.n_nodes())
-        }
-    };
-    format!(
-        "{agg}; cells {:?} C1 = {:.4e} Pa, C2 = {:.4e} Pa, R0 = {} µm, {} particles; μ = {} Pa·s; dt = {} s (paper 1e-3); {mesh}",
-        scene.cells.stiffness,
-        m.0,
-        m.1,
-        scene.cells.radius_um,
-        sim.cells.as_ref().map_or(0, |c| c.model.n_nodes()),
-        scene.flow.viscosity_pa_s,
-        scene.time.dt_s,
-    )
 }

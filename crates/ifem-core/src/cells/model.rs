@@ -1,0 +1,127 @@
+//! The shared reference cell: one membrane (ifem-rkpm, paper §2.1), its SCNI solid and the RK
+//! shape functions of its outer surface, with the rigid-motion measures of a placed cell.
+
+use nalgebra::{Matrix3, Point3, Rotation3, Unit, Vector3};
+
+use ifem_rkpm::cell::{Membrane, MembraneParams};
+use ifem_rkpm::shape::ShapeTable;
+use ifem_rkpm::solid::MeshfreeSolid;
+
+use crate::CoreError;
+use crate::cells::Placement;
+
+/// The shared reference cell: particles, integration, outer surface.
+#[derive(Debug)]
+pub struct CellModel {
+    /// The membrane shell (reference configuration, axis z, centred at the origin).
+    pub membrane: Membrane,
+    /// Its SCNI solid.
+    pub solid: MeshfreeSolid,
+    /// RK shape functions of the particles at the outer-surface vertices.
+    pub surface: ShapeTable,
+}
+
+impl CellModel {
+    /// Builds the reference membrane, its solid and its surface shape functions.
+    pub fn new(params: MembraneParams) -> Result<Self, CoreError> {
+        let membrane = Membrane::new(params)?;
+        let solid = membrane.solid()?;
+        let surface = membrane.surface_shapes()?;
+        Ok(Self { membrane, solid, surface })
+    }
+
+    /// Particles per cell.
+    pub fn n_nodes(&self) -> usize {
+        self.membrane.len()
+    }
+
+    /// Outer-surface vertices per cell.
+    pub fn n_surface(&self) -> usize {
+        self.membrane.surface_len()
+    }
+
+    /// Particle positions of a cell placed at `p`.
+    pub fn place(&self, p: &Placement) -> Vec<Point3<f64>> {
+        self.membrane.nodes.iter().map(|x| p.center + p.rotation * x.coords).collect()
+    }
+
+    /// Outer-surface vertex positions from particle positions `x` (RK interpolation).
+    pub fn surface_positions(&self, x: &[Point3<f64>]) -> Vec<Point3<f64>> {
+        (0..self.surface.len())
+            .map(|p| {
+                let (idx, val, _) = self.surface.row(p);
+                Point3::from(idx.iter().zip(val).map(|(&i, &n)| x[i].coords * n).sum::<Vector3<f64>>())
+            })
+            .collect()
+    }
+
+    /// Adds the surface vertex forces `fs` to the particle forces `f` (transpose of
+    /// [`Self::surface_positions`], so the work is the same on both sides).
+    pub fn add_surface_forces(&self, fs: &[[f64; 3]], f: &mut [Vector3<f64>]) {
+        for (p, fp) in fs.iter().enumerate() {
+            let (idx, val, _) = self.surface.row(p);
+            for (&i, &n) in idx.iter().zip(val) {
+                f[i] += Vector3::from(*fp) * n;
+            }
+        }
+    }
+
+    /// Volume enclosed by the outer surface (µm³) at particle positions `x`.
+    pub fn enclosed_volume(&self, x: &[Point3<f64>]) -> f64 {
+        let s = self.surface_positions(x);
+        let c = centroid_of(&s);
+        self.membrane
+            .surface
+            .triangles
+            .iter()
+            .map(|t| (s[t[0]] - c).dot(&(s[t[1]] - c).cross(&(s[t[2]] - c))) / 6.0)
+            .sum()
+    }
+
+    /// Volume-weighted centre of the particles (µm, unwrapped).
+    pub fn center(&self, x: &[Point3<f64>]) -> Point3<f64> {
+        let v = &self.membrane.volumes;
+        let total: f64 = v.iter().sum();
+        Point3::from(x.iter().zip(v).map(|(p, w)| p.coords * *w).sum::<Vector3<f64>>() / total)
+    }
+
+    /// Best-fit rotation from the reference particles to `x` (Kabsch, volume weighted).
+    pub fn rotation(&self, x: &[Point3<f64>]) -> Rotation3<f64> {
+        let v = &self.membrane.volumes;
+        let c = self.center(x);
+        let mut h = Matrix3::zeros();
+        for ((p, q), w) in self.membrane.nodes.iter().zip(x).zip(v) {
+            h += (p.coords * (q - c).transpose()) * *w;
+        }
+        let svd = h.svd(true, true);
+        let (u, vt) = (svd.u.expect("u"), svd.v_t.expect("v_t"));
+        let mut d = Matrix3::identity();
+        if (vt.transpose() * u.transpose()).determinant() < 0.0 {
+            d[(2, 2)] = -1.0;
+        }
+        Rotation3::from_matrix_unchecked(vt.transpose() * d * u.transpose())
+    }
+
+    /// Disc axis (unit) of a cell at positions `x`.
+    pub fn axis(&self, x: &[Point3<f64>]) -> Unit<Vector3<f64>> {
+        Unit::new_normalize(self.rotation(x) * Vector3::z())
+    }
+
+    /// Least-squares rigid angular velocity (1/s) of a cell with particle velocities `v`:
+    /// ω = I⁻¹ Σ V_I r_I × v_I, I = Σ V_I (|r|² 1 − r rᵀ).
+    pub fn angular_velocity(&self, x: &[Point3<f64>], v: &[[f64; 3]]) -> Vector3<f64> {
+        let c = self.center(x);
+        let mut inertia = Matrix3::zeros();
+        let mut l = Vector3::zeros();
+        for ((p, vi), w) in x.iter().zip(v).zip(&self.membrane.volumes) {
+            let r = p - c;
+            inertia += (Matrix3::identity() * r.norm_squared() - r * r.transpose()) * *w;
+            l += r.cross(&Vector3::from(*vi)) * *w;
+        }
+        inertia.try_inverse().map_or(Vector3::zeros(), |i| i * l)
+    }
+}
+
+fn centroid_of(p: &[Point3<f64>]) -> Point3<f64> {
+    Point3::from(p.iter().map(|q| q.coords).sum::<Vector3<f64>>() / p.len().max(1) as f64)
+}

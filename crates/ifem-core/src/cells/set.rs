@@ -1,0 +1,295 @@
+//! The solid side of a run: every cell's particles and the forces they exert (paper eqs. 12–15):
+//! the SCNI elastic force of each cell, buoyancy, the tethers of an "adhered" cell, and the
+//! cell–cell aggregation force at the outer-surface vertices; their linearization for the
+//! stability measurement; and the particles' motion (eq. 18 integrated in time).
+
+use std::sync::Arc;
+
+use nalgebra::{Point3, Vector3};
+use rayon::prelude::*;
+
+use ifem_aggregation::surface_force::ForceJacobian;
+use ifem_aggregation::{Morse, Surface, SurfaceInteraction};
+use ifem_rkpm::material::{Material, MooneyRivlin};
+use ifem_rkpm::solid::{BlockSparse, Parallelism};
+
+use crate::CoreError;
+use crate::cells::{CellModel, Placement};
+
+/// Elastic forces and energy of one cell.
+type CellForce = (Vec<Vector3<f64>>, f64);
+
+/// Cells to put in the domain.
+pub struct CellSpec {
+    /// Shared reference cell.
+    pub model: Arc<CellModel>,
+    /// Material of every cell.
+    pub material: MooneyRivlin,
+    /// Where the cells start.
+    pub placements: Vec<Placement>,
+    /// Elastic forces on (off: the cells are passive markers of the flow).
+    pub elasticity: bool,
+    /// Net buoyancy force per cell along −y (pN; 0 = neutrally buoyant).
+    pub buoyancy: f64,
+    /// Per placement (or empty: none): tether the particles within this depth (µm) of the cell's
+    /// lowest point (−y) to where they start — the paper's §3.1 cell "adhered to a flat
+    /// surface", rotation prohibited.
+    pub anchors: Vec<Option<f64>>,
+}
+
+/// A particle tethered to a fixed point by a linear spring.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tether {
+    /// Global particle index (cell × particles per cell + local).
+    pub particle: usize,
+    /// Anchor point (µm).
+    pub anchor: Point3<f64>,
+    /// Spring stiffness (pN/µm): G V^{1/3}, the stiffness of the particle's own material cube.
+    pub stiffness: f64,
+}
+
+/// Cells of a run and their physics.
+pub struct CellSet {
+    /// Shared reference cell.
+    pub model: Arc<CellModel>,
+    /// Material of every cell.
+    pub material: MooneyRivlin,
+    /// Particle positions of each cell (µm, unwrapped).
+    pub positions: Vec<Vec<Point3<f64>>>,
+    /// Elastic forces on.
+    pub elasticity: bool,
+    /// Net buoyancy force per cell along −y (pN).
+    pub buoyancy: f64,
+    /// Tethered particles.
+    pub tethers: Vec<Tether>,
+}
+
+/// Forces of one configuration.
+pub struct Forces {
+    /// Force on every particle, cell after cell (pN).
+    pub particles: Vec<[f64; 3]>,
+    /// Adhesion energy (aJ).
+    pub adhesion_energy: f64,
+    /// Elastic energy of the cells and tethers (aJ).
+    pub elastic_energy: f64,
+    /// Aggregation traction at every outer-surface vertex (pN/µm², eq. 15).
+    pub tractions: Vec<[f64; 3]>,
+}
+
+/// The stiffness of the solid forces at one configuration, `K = K_el + K_tethers − Sᵀ J_agg S`
+/// (force increment `−K s` for a particle displacement `s`).
+pub struct SolidStiffness {
+    tangents: Vec<BlockSparse>,
+    aggregation: Option<ForceJacobian>,
+}
+
+impl CellSet {
+    /// Places the cells of `spec` and tethers the particles of anchored ones.
+    pub fn new(spec: CellSpec) -> Result<Self, CoreError> {
+        let CellSpec { model, material, placements, elasticity, buoyancy, anchors } = spec;
+        let positions: Vec<_> = placements.iter().map(|p| model.place(p)).collect();
+        let g = material.shear_modulus();
+        let n = model.n_nodes();
+        let mut tethers = Vec::new();
+        for (c, x) in positions.iter().enumerate() {
+            let Some(depth) = anchors.get(c).copied().flatten() else { continue };
+            crate::positive(&format!("cells.place[{c}].anchor_depth_um"), depth, "µm")?;
+            let low = x.iter().map(|p| p.y).fold(f64::INFINITY, f64::min);
+            for (i, p) in x.iter().enumerate() {
+                if p.y < low + depth {
+                    let k = g * model.membrane.volumes[i].cbrt();
+                    tethers.push(Tether { particle: c * n + i, anchor: *p, stiffness: k });
+                }
+            }
+        }
+        Ok(Self { model, material, positions, elasticity, buoyancy, tethers })
+    }
+
+    /// Number of cells.
+    pub fn len(&self) -> usize {
+        self.positions.len()
+    }
+
+    /// Whether there is no cell.
+    pub fn is_empty(&self) -> bool {
+        self.positions.is_empty()
+    }
+
+    /// All particle positions, cell after cell.
+    pub fn all_positions(&self) -> Vec<Point3<f64>> {
+        self.positions.iter().flatten().copied().collect()
+    }
+
+    /// Whether the cells resist deformation (elasticity or tethers): what the implicit term is for.
+    pub fn is_stiff(&self) -> bool {
+        self.elasticity || !self.tethers.is_empty()
+    }
+
+    /// Elastic (eq. 14), buoyancy and tether forces on every particle (pN), and their energy (aJ).
+    pub fn solid_forces(&self) -> Result<(Vec<Vector3<f64>>, f64), CoreError> {
+        let model = &self.model;
+        let n = model.n_nodes();
+        let mut energy = 0.0;
+        let mut f: Vec<Vector3<f64>> = vec![Vector3::zeros(); n * self.len()];
+        if self.elasticity {
+            let per_cell: Result<Vec<CellForce>, CoreError> = self
+                .positions
+                .par_iter()
+                .map(|x| {
+                    let f = model.solid.elastic_force(&self.material, x, Parallelism::Serial)?;
+                    let e = model.solid.energy(&self.material, x, Parallelism::Serial)?;
+                    Ok((f, e))
+                })
+                .collect();
+            let per_cell = per_cell?;
+            energy = per_cell.iter().map(|(_, e)| e).sum();
+            f = per_cell.into_iter().flat_map(|(f, _)| f).collect();
+        }
+        if self.buoyancy != 0.0 {
+            // the net buoyancy of each cell, shared by particle volume
+            let vols = &model.membrane.volumes;
+            let total: f64 = vols.iter().sum();
+            for (i, fi) in f.iter_mut().enumerate() {
+                fi.y -= self.buoyancy * vols[i % n] / total;
+            }
+        }
+        for t in &self.tethers {
+            let (c, i) = (t.particle / n, t.particle % n);
+            let d = self.positions[c][i] - t.anchor;
+            f[t.particle] -= d * t.stiffness;
+            energy += 0.5 * t.stiffness * d.norm_squared();
+        }
+        Ok((f, energy))
+    }
+
+    /// Adds the aggregation force (eq. 15 at the outer-surface vertices, carried to the particles
+    /// by the transpose of the surface interpolation) to `f`; returns the adhesion energy (aJ)
+    /// and the vertex tractions (pN/µm²).
+    pub fn add_aggregation(
+        &self,
+        agg: &SurfaceInteraction<Morse>,
+        f: &mut [Vector3<f64>],
+    ) -> Result<(f64, Vec<[f64; 3]>), CoreError> {
+        let (points, areas, ids) = self.surface_arrays()?;
+        let r = agg.compute(&Surface::new(&points, &areas, &ids))?;
+        let (n, ns) = (self.model.n_nodes(), self.model.n_surface());
+        for (c, chunk) in r.forces.chunks(ns).enumerate() {
+            self.model.add_surface_forces(chunk, &mut f[c * n..(c + 1) * n]);
+        }
+        Ok((r.energy, r.tractions))
+    }
+
+    /// Surface points, areas and cell ids of all cells.
+    #[allow(clippy::type_complexity)]
+    fn surface_arrays(&self) -> Result<(Vec<[f64; 3]>, Vec<f64>, Vec<usize>), CoreError> {
+        let mut points = Vec::new();
+        let mut areas = Vec::new();
+        let mut ids = Vec::new();
+        for (c, x) in self.positions.iter().enumerate() {
+            let s = self.model.surface_positions(x);
+            let (_, a) = self.model.membrane.surface_normals_and_areas(&s)?;
+            points.extend(s.iter().map(|p| [p.x, p.y, p.z]));
+            areas.extend(a);
+            ids.extend(std::iter::repeat_n(c, s.len()));
+        }
+        Ok((points, areas, ids))
+    }
+
+    /// The stiffness of the solid forces at the current positions (elastic tangents when
+    /// elasticity is on, the tethers, the aggregation Jacobian when `agg` is given).
+    pub fn stiffness(&self, agg: Option<&SurfaceInteraction<Morse>>) -> Result<SolidStiffness, CoreError> {
+        let tangents: Result<Vec<_>, CoreError> = if self.elasticity {
+            self.positions
+                .par_iter()
+                .map(|x| Ok(self.model.solid.tangent(&self.material, x, Parallelism::Serial)?))
+                .collect()
+        } else {
+            Ok(Vec::new())
+        };
+        let aggregation = match agg {
+            Some(agg) => {
+                let (points, areas, ids) = self.surface_arrays()?;
+                Some(agg.jacobian(&Surface::new(&points, &areas, &ids))?)
+            }
+            None => None,
+        };
+        Ok(SolidStiffness { tangents: tangents?, aggregation })
+    }
+
+    /// `K s` for particle displacements `s` (cell after cell) with the stiffness `k`.
+    pub fn apply_stiffness(&self, k: &SolidStiffness, s: &[[f64; 3]]) -> Result<Vec<[f64; 3]>, CoreError> {
+        let model = &self.model;
+        let n = model.n_nodes();
+        let mut out = vec![[0.0; 3]; s.len()];
+        for (c, tan) in k.tangents.iter().enumerate() {
+            let sc: Vec<Vector3<f64>> = s[c * n..(c + 1) * n].iter().map(|a| Vector3::from(*a)).collect();
+            for (i, kv) in tan.mul_vec(&sc)?.iter().enumerate() {
+                out[c * n + i] = [kv.x, kv.y, kv.z];
+            }
+        }
+        for tether in &self.tethers {
+            for d in 0..3 {
+                out[tether.particle][d] += tether.stiffness * s[tether.particle][d];
+            }
+        }
+        if let Some(jac) = &k.aggregation {
+            // −Sᵀ J S s
+            let ss: Vec<[f64; 3]> = (0..self.len())
+                .flat_map(|c| {
+                    let sc: Vec<Point3<f64>> =
+                        s[c * n..(c + 1) * n].iter().map(|a| Point3::from(*a)).collect();
+                    model.surface_positions(&sc).into_iter().map(|p| [p.x, p.y, p.z])
+                })
+                .collect();
+            let js = jac.apply(&ss)?;
+            let mut kv: Vec<Vector3<f64>> = vec![Vector3::zeros(); s.len()];
+            for (c, chunk) in js.chunks(model.n_surface()).enumerate() {
+                let neg: Vec<[f64; 3]> = chunk.iter().map(|a| [-a[0], -a[1], -a[2]]).collect();
+                model.add_surface_forces(&neg, &mut kv[c * n..(c + 1) * n]);
+            }
+            for (a, b) in out.iter_mut().zip(&kv) {
+                for d in 0..3 {
+                    a[d] += b[d];
+                }
+            }
+        }
+        Ok(out)
+    }
+
+    /// Moves every cell's particles with the velocities `v` (cell after cell) over `h`; returns
+    /// each cell's rigid angular velocity.
+    pub fn advance(&mut self, v: &[[f64; 3]], h: f64) -> Vec<[f64; 3]> {
+        let n = self.model.n_nodes();
+        let model = &self.model;
+        self.positions
+            .iter_mut()
+            .enumerate()
+            .map(|(c, xc)| {
+                let w = move_particles(model, xc, &v[c * n..(c + 1) * n], h);
+                [w.x, w.y, w.z]
+            })
+            .collect()
+    }
+}
+
+/// Moves a cell's particles with velocities `v` over `h` (eq. 18 integrated in time) and returns
+/// the cell's rigid angular velocity. The velocity is split into the least-squares rigid part
+/// `V + ω × (x − c)` and the rest; the rigid part is applied exactly (rotation by `|ω| h` about
+/// `ω`), the rest by forward Euler. A plain Euler update `x += h v` would stretch a rotating cell
+/// by `(1 + (ω h)²)` in area per step — at ω = 1 1/s and h = 20 ms a 0.9 % volume gain in
+/// 40 steps, measured before this split.
+pub fn move_particles(model: &CellModel, x: &mut [Point3<f64>], v: &[[f64; 3]], h: f64) -> Vector3<f64> {
+    let c = model.center(x);
+    let w = model.angular_velocity(x, v);
+    let vols = &model.membrane.volumes;
+    let total: f64 = vols.iter().sum();
+    let vc: Vector3<f64> =
+        v.iter().zip(vols).map(|(a, m)| Vector3::from(*a) * *m).sum::<Vector3<f64>>() / total;
+    let rot = nalgebra::Rotation3::new(w * h);
+    for (p, vi) in x.iter_mut().zip(v) {
+        let r = *p - c;
+        let deformation = Vector3::from(*vi) - vc - w.cross(&r);
+        *p = c + vc * h + rot * r + deformation * h;
+    }
+    w
+}

@@ -1,0 +1,74 @@
+//! What a caller chooses about the coupled step: the integrator, the form of the implicit
+//! stiffness, the stability control and the divergence bound.
+
+use serde::{Deserialize, Serialize};
+
+/// Smallest relative tolerance of the iterative fluid solver when cells stiffen the operator.
+pub const ITERATIVE_TOL_WITH_CELLS: f64 = 1e-8;
+
+/// Time integration of the solid–fluid coupling.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Integrator {
+    /// Elastic stiffness implicit in the fluid operator (stable at the paper's parameters).
+    SemiImplicit,
+    /// Forces from the start of the step only, sub-stepped to the measured stable step.
+    Explicit,
+}
+
+/// The form of the semi-implicit stiffness `K̃` asked for (module docs of [`crate::coupling`]);
+/// resolved once at set-up, with the solver and the cells, into the form the step uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum StiffeningForm {
+    /// The rigid tie with the direct fluid solver, the element viscosity with the iterative one.
+    #[default]
+    Auto,
+    /// Particle velocities tied to each cell's rigid motion, `Δt (I − P) W` penalized with the
+    /// row-sum bound of the elastic tangent (needs the direct solver).
+    RigidTie,
+    /// κ_e = α Δt G ψ_e on every element the particles' supports touch: the whole fringe
+    /// (transfer support + one element) moves rigidly, so the effective cell is larger by about
+    /// 2.8 elements (measured: Einstein's coefficient 12–35 instead of 2.5).
+    ElementViscosity,
+}
+
+/// Options of the coupled step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepOptions {
+    /// Time step Δt (s).
+    pub dt: f64,
+    /// Time integration.
+    pub integrator: Integrator,
+    /// Initial factor α of the implicit stiffness (raised automatically when needed).
+    pub stiffening: f64,
+    /// Steps between two stability measurements (power iterations).
+    pub stability_check_every: usize,
+    /// Power iterations per measurement.
+    pub power_iterations: usize,
+    /// Largest number of explicit sub-steps per step before the run is refused.
+    pub max_substeps: usize,
+    /// Raise α when the measured stability number exceeds 1 (off: α stays as given, for tests).
+    pub adapt_stiffening: bool,
+    /// Largest |V/V0 − 1| of any cell before the run stops as diverged (DESIGN §8: never continue
+    /// with garbage).
+    pub max_volume_drift: f64,
+    /// Form of the semi-implicit stiffness.
+    pub form: StiffeningForm,
+}
+
+impl Default for StepOptions {
+    fn default() -> Self {
+        Self {
+            dt: 1e-3,
+            integrator: Integrator::SemiImplicit,
+            stiffening: 1.0,
+            stability_check_every: 50,
+            power_iterations: 12,
+            max_substeps: 1000,
+            adapt_stiffening: true,
+            max_volume_drift: 0.05,
+            form: StiffeningForm::Auto,
+        }
+    }
+}

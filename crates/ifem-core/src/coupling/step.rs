@@ -1,0 +1,253 @@
+//! One coupled step (paper §2.3): forces at the particles (eqs. 14–15) → spread to the fluid
+//! (eq. 19) → Stokes solve with the implicit term (eqs. 16–17) → interpolate the velocity at the
+//! particles (eq. 18) → move them; then the observables and the checks that stop a run
+//! (non-finite values, a cell's volume bound, a cell at a tube's outlet).
+
+use std::time::Instant;
+
+use super::admission::check_inside;
+use super::{Coupled, Implicit, Integrator, Simulation, StepFields, StepReport, master_velocity, pad};
+use crate::cells::{CellSet, Forces};
+use crate::geometry::{Geometry, cell_free_layer, radial_average_distance};
+use crate::transfer::Transfer;
+use crate::{CoreError, Divergence};
+
+/// What a sub-step measured.
+struct Substep {
+    viscosity: f64,
+    flow_rate: Option<f64>,
+    adhesion: f64,
+    elastic: f64,
+    spins: Vec<[f64; 3]>,
+    fields: StepFields,
+}
+
+impl Simulation {
+    /// Advances one step of Δt (explicit mode: in sub-steps).
+    pub fn step(&mut self) -> Result<StepReport, CoreError> {
+        let Some(mut c) = self.coupled() else { return self.plasma_step() };
+        let check_due = c.steps % c.options.stability_check_every.max(1) == 0;
+        let (substeps, h) = match c.options.integrator {
+            Integrator::SemiImplicit => (1, c.options.dt),
+            Integrator::Explicit => c.explicit_substeps(check_due)?,
+        };
+        let mut last = None;
+        for _ in 0..substeps {
+            last = Some(c.substep(h, check_due).map_err(|e| match (e, c.im.unstable()) {
+                // a cell torn inside out by an unstable step: say why
+                (e @ CoreError::Rkpm(_), Some((stability, alpha))) => CoreError::Diverged {
+                    step: c.steps + 1,
+                    time: c.time,
+                    cause: Divergence::Torn { error: Box::new(e), stability, alpha },
+                    last_good: None,
+                },
+                (e, _) => e,
+            })?);
+        }
+        let Substep { viscosity, flow_rate, adhesion, elastic, spins, fields } =
+            last.expect("at least one sub-step");
+        self.time += self.options.dt;
+        self.steps += 1;
+        let report = self.report(viscosity, flow_rate, adhesion, elastic, spins, substeps);
+        let Some(im) = self.immersed.as_ref() else { unreachable!("a coupled step has cells") };
+        let bound = self.options.max_volume_drift;
+        if let Some((c, v)) =
+            report.relative_volumes.iter().enumerate().find(|(_, v)| (*v - 1.0).abs() > bound)
+        {
+            return Err(CoreError::Diverged {
+                step: self.steps,
+                time: self.time,
+                cause: Divergence::VolumeBound { cell: c, change: v - 1.0, bound, unstable: im.unstable() },
+                last_good: None,
+            });
+        }
+        check_inside(&self.geometry, &im.cells, im.margin, self.steps, self.time)?;
+        self.last_fields = Some(fields);
+        Ok(report)
+    }
+
+    /// A step of plasma alone: the operator never changes, so one solve serves every step.
+    fn plasma_step(&mut self) -> Result<StepReport, CoreError> {
+        let t0 = Instant::now();
+        let f = match self.plain_field.take() {
+            Some(f) => f,
+            None => {
+                self.counters.fluid_solves += 1;
+                self.flow.solve(None)?
+            }
+        };
+        self.breakdown.fluid += t0.elapsed().as_secs_f64();
+        self.time += self.options.dt;
+        self.steps += 1;
+        let (viscosity, q) = self.geometry.viscosity_observable(&self.flow.disc, &f)?;
+        self.last_fields = Some(StepFields {
+            velocity: f.velocity.clone(),
+            pressure: f.pressure.clone(),
+            particle_velocity: Vec::new(),
+            tractions: Vec::new(),
+        });
+        self.plain_field = Some(f);
+        Ok(self.report(viscosity, q, 0.0, 0.0, Vec::new(), 1))
+    }
+
+    fn report(
+        &self,
+        viscosity: f64,
+        flow_rate: Option<f64>,
+        adhesion_energy: f64,
+        elastic_energy: f64,
+        spins: Vec<[f64; 3]>,
+        substeps: usize,
+    ) -> StepReport {
+        let (mut relative_volumes, mut centers, mut axes) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut radial_distance, mut cell_free) = (None, None);
+        if let Some(im) = &self.immersed {
+            let model = &im.cells.model;
+            let mut points = Vec::new();
+            let mut c_pts = Vec::new();
+            for (x, v0) in im.cells.positions.iter().zip(&im.initial_volumes) {
+                relative_volumes.push(model.enclosed_volume(x) / v0);
+                let c = model.center(x);
+                centers.push([c.x, c.y, c.z]);
+                c_pts.push(c);
+                let a = model.axis(x);
+                axes.push([a.x, a.y, a.z]);
+                if let Geometry::Tube(_) = self.geometry {
+                    points.extend(model.surface_positions(x));
+                }
+            }
+            if let Geometry::Tube(t) = self.geometry {
+                radial_distance = Some(radial_average_distance(&c_pts));
+                cell_free = cell_free_layer(&points, t.radius(), t.length, 1.0);
+            }
+        }
+        let im = self.immersed.as_ref();
+        StepReport {
+            time: self.time,
+            viscosity,
+            adhesion_energy,
+            elastic_energy,
+            relative_volumes,
+            centers,
+            axes,
+            spins,
+            substeps,
+            stiffening: self.stiffening(),
+            stability_number: im.and_then(|im| im.last_lambda),
+            flow_rate,
+            radial_distance,
+            cell_free_layer: cell_free,
+        }
+    }
+
+    /// The total force the current configuration's particles exert, and the total load it puts on
+    /// the fluid (pN): equal, since spreading is the adjoint of interpolation (zero without cells).
+    pub fn force_balance(&mut self) -> Result<([f64; 3], [f64; 3]), CoreError> {
+        let Some(mut c) = self.coupled() else { return Ok(([0.0; 3], [0.0; 3])) };
+        let t = c.transfer()?;
+        let f = c.forces()?;
+        let b = t.spread(&f.particles)?;
+        let sum = |v: &[[f64; 3]]| {
+            v.iter().fold([0.0; 3], |mut s, a| {
+                for d in 0..3 {
+                    s[d] += a[d];
+                }
+                s
+            })
+        };
+        Ok((sum(&f.particles), sum(&b)))
+    }
+}
+
+impl Coupled<'_> {
+    /// One coupled update of length `h`.
+    fn substep(&mut self, h: f64, check_due: bool) -> Result<Substep, CoreError> {
+        let t = self.transfer()?;
+        let forces = self.forces()?;
+        let t1 = Instant::now();
+        let loads = pad(self.flow, t.spread(&forces.particles)?);
+        self.breakdown.transfer += t1.elapsed().as_secs_f64();
+        if self.im.implicit != Implicit::None {
+            self.set_implicit_terms(&t, h)?;
+            if check_due {
+                self.control_stability(&t, h)?;
+            }
+        }
+        let t4 = Instant::now();
+        let field = self.flow.solve(Some(&loads))?;
+        self.counters.fluid_solves += 1;
+        self.breakdown.fluid += t4.elapsed().as_secs_f64();
+        let v = self.interpolate(&t, &field)?;
+        let (viscosity, flow_rate) = self.geometry.viscosity_observable(&self.flow.disc, &field)?;
+        let spins = self.im.cells.advance(&v, h);
+        let cells: &CellSet = &self.im.cells;
+        if cells.positions.iter().flatten().any(|p| !p.iter().all(|c| c.is_finite()))
+            || !viscosity.is_finite()
+        {
+            return Err(CoreError::Diverged {
+                step: self.steps,
+                time: self.time,
+                cause: Divergence::NonFinite("particle position or wall force"),
+                last_good: None,
+            });
+        }
+        let fields = StepFields {
+            velocity: field.velocity,
+            pressure: field.pressure,
+            particle_velocity: v,
+            tractions: forces.tractions,
+        };
+        Ok(Substep {
+            viscosity,
+            flow_rate,
+            adhesion: forces.adhesion_energy,
+            elastic: forces.elastic_energy,
+            spins,
+            fields,
+        })
+    }
+
+    /// The fluid velocity of `field` at the particles (eq. 18).
+    fn interpolate(
+        &mut self,
+        t: &Transfer,
+        field: &ifem_fluid::FlowField,
+    ) -> Result<Vec<[f64; 3]>, CoreError> {
+        let t0 = Instant::now();
+        let v = t.interpolate(&master_velocity(self.flow, field))?;
+        self.breakdown.transfer += t0.elapsed().as_secs_f64();
+        Ok(v)
+    }
+
+    /// Forces on all particles at the current positions (pN): solid, then aggregation.
+    fn forces(&mut self) -> Result<Forces, CoreError> {
+        let cells = &self.im.cells;
+        let t0 = Instant::now();
+        let (mut f, elastic_energy) = cells.solid_forces()?;
+        if cells.elasticity {
+            self.counters.solid_evaluations += 1;
+        }
+        self.breakdown.solid += t0.elapsed().as_secs_f64();
+        let (mut adhesion_energy, mut tractions) = (0.0, Vec::new());
+        if let Some(agg) = &self.im.aggregation {
+            let t1 = Instant::now();
+            (adhesion_energy, tractions) = cells.add_aggregation(agg, &mut f)?;
+            self.counters.neighbour_searches += 1;
+            self.breakdown.aggregation += t1.elapsed().as_secs_f64();
+        }
+        if f.iter().any(|v| !v.iter().all(|c| c.is_finite())) {
+            return Err(CoreError::Diverged {
+                step: self.steps,
+                time: self.time,
+                cause: Divergence::NonFinite("solid force"),
+                last_good: None,
+            });
+        }
+        Ok(Forces {
+            particles: f.iter().map(|v| [v.x, v.y, v.z]).collect(),
+            adhesion_energy,
+            elastic_energy,
+            tractions,
+        })
+    }
+}

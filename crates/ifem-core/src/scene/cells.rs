@@ -1,0 +1,230 @@
+//! The scene's `[cells]` (material, shape, placements, rouleaux) and `[aggregation]` tables,
+//! each with its checks.
+
+use serde::{Deserialize, Serialize};
+
+use ifem_rkpm::material::{MooneyRivlin, Stiffness};
+
+use crate::{CoreError, positive};
+
+/// Largest accepted counts (a typo must not exhaust memory before an error).
+const MAX_CELLS: usize = 10_000;
+const MAX_PARTICLES: usize = 100_000;
+
+/// A cell placed explicitly.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlacedCell {
+    /// Centre (µm).
+    pub center_um: [f64; 3],
+    /// Disc axis (symmetry axis of the biconcave shape). Default y (disc in the shear plane).
+    #[serde(default = "axis_y")]
+    pub axis: [f64; 3],
+    /// Tether the particles within this depth (µm) of the cell's lowest point (−y) to where they
+    /// start: the paper's §3.1 cell "adhered to a flat surface, rotation prohibited". Default: free.
+    #[serde(default)]
+    pub anchor_depth_um: Option<f64>,
+}
+
+fn axis_y() -> [f64; 3] {
+    [0.0, 1.0, 0.0]
+}
+
+/// A rouleau: `count` cells stacked face to face along `axis`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Rouleau {
+    /// Number of cells.
+    pub count: usize,
+    /// Centre-to-centre spacing (µm). Default 3.96 (paper §3.2).
+    pub spacing_um: f64,
+    /// Stacking axis (= every cell's disc axis). Default y (the paper's "vertical").
+    pub axis: [f64; 3],
+    /// Centre of the rouleau (µm). Default the box centre (16, 0, 0).
+    pub center_um: [f64; 3],
+}
+
+impl Default for Rouleau {
+    fn default() -> Self {
+        Self { count: 2, spacing_um: 3.96, axis: axis_y(), center_um: [16.0, 0.0, 0.0] }
+    }
+}
+
+/// Red cells.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Cells {
+    /// Cell radius R0 (µm). Default 5 (paper: D = 10 µm).
+    pub radius_um: f64,
+    /// Outer shape: "biconcave" (Evans–Fung, eq. 1; default) or "sphere" (Einstein's check, eq. 21).
+    pub shape: ShapeName,
+    /// Particles per cell (target). Default 1743 (paper Table 1).
+    pub nodes: usize,
+    /// Membrane shell thickness (µm). Default 0.2 (the paper does not state it; DESIGN §4).
+    pub thickness_um: f64,
+    /// Stiffness preset of §3.3: "hardened", "normal", "soft". Default normal.
+    pub stiffness: StiffnessName,
+    /// Overrides C1 (Pa) of the preset.
+    pub c1_pa: Option<f64>,
+    /// Overrides C2 (Pa) of the preset.
+    pub c2_pa: Option<f64>,
+    /// Cell density (g/cm³). Default 1 (paper Table 1: neutrally buoyant).
+    pub density_g_cm3: f64,
+    /// Cells placed one by one.
+    pub place: Vec<PlacedCell>,
+    /// Rouleaux.
+    pub rouleau: Vec<Rouleau>,
+}
+
+impl Default for Cells {
+    fn default() -> Self {
+        Self {
+            radius_um: 5.0,
+            shape: ShapeName::Biconcave,
+            nodes: 1743,
+            thickness_um: 0.2,
+            stiffness: StiffnessName::Normal,
+            c1_pa: None,
+            c2_pa: None,
+            density_g_cm3: 1.0,
+            place: Vec::new(),
+            rouleau: Vec::new(),
+        }
+    }
+}
+
+/// Cell shape names.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ShapeName {
+    /// The Evans–Fung biconcave disc (paper eq. 1).
+    Biconcave,
+    /// A sphere of radius R0.
+    Sphere,
+}
+
+/// Stiffness preset names.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum StiffnessName {
+    /// 5 × normal.
+    Hardened,
+    /// C1 = 2.57e5 Pa, C2 = 2.57e4 Pa.
+    Normal,
+    /// normal / 5.
+    Soft,
+}
+
+/// Interaction range in a scene.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RangeName {
+    /// The Morse potential as printed (range of a few nm).
+    Printed,
+    /// Similarity-scaled to `coarse_grained_width_um`, keeping De (DESIGN §5).
+    CoarseGrained,
+}
+
+/// Cell–cell aggregation: Morse potential (paper eqs. 9–10, 15).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Aggregation {
+    /// Well depth De (µJ/m² = pN/µm). Default 4.1 (paper §2.2).
+    pub de_uj_per_m2: f64,
+    /// Decay β (1/nm). Default 0.39.
+    pub beta_per_nm: f64,
+    /// Equilibrium separation r0 (nm). Default 13.
+    pub r0_nm: f64,
+    /// Printed or coarse-grained range. Default printed.
+    pub range: RangeName,
+    /// Range (µm) of the coarse-grained potential. Default 0.5.
+    pub coarse_grained_width_um: f64,
+    /// Cutoff of the surface force (µm). Default 0.5 (paper §2.3).
+    pub cutoff_um: f64,
+}
+
+impl Default for Aggregation {
+    fn default() -> Self {
+        Self {
+            de_uj_per_m2: 4.1,
+            beta_per_nm: 0.39,
+            r0_nm: 13.0,
+            range: RangeName::Printed,
+            coarse_grained_width_um: 0.5,
+            cutoff_um: 0.5,
+        }
+    }
+}
+
+impl Cells {
+    /// The cell material (preset with overrides).
+    pub fn material(&self) -> Result<MooneyRivlin, CoreError> {
+        let preset = MooneyRivlin::preset(match self.stiffness {
+            StiffnessName::Hardened => Stiffness::Hardened,
+            StiffnessName::Normal => Stiffness::Normal,
+            StiffnessName::Soft => Stiffness::Soft,
+        });
+        Ok(MooneyRivlin::new(self.c1_pa.unwrap_or(preset.c1), self.c2_pa.unwrap_or(preset.c2))?)
+    }
+
+    /// Number of cells the scene places (saturating).
+    pub fn count(&self) -> usize {
+        self.place.len().saturating_add(self.rouleau.iter().fold(0usize, |a, r| a.saturating_add(r.count)))
+    }
+
+    /// Checks the cells (names the field and the reason); the placements are checked against the
+    /// domain by the scene.
+    pub fn validate(&self) -> Result<(), CoreError> {
+        positive("cells.radius_um", self.radius_um, "µm")?;
+        positive("cells.thickness_um", self.thickness_um, "µm")?;
+        positive("cells.density_g_cm3", self.density_g_cm3, "g/cm³")?;
+        if !(40..=MAX_PARTICLES).contains(&self.nodes) {
+            return Err(CoreError::invalid(
+                "cells.nodes",
+                format!("need 40 to {MAX_PARTICLES} particles per cell, got {}", self.nodes),
+            ));
+        }
+        let n_cells = self.count();
+        if n_cells > MAX_CELLS {
+            return Err(CoreError::invalid("cells", format!("{n_cells} cells is more than {MAX_CELLS}")));
+        }
+        for (k, v) in [("cells.c1_pa", self.c1_pa), ("cells.c2_pa", self.c2_pa)] {
+            if let Some(v) = v {
+                if !(v >= 0.0 && v.is_finite()) {
+                    return Err(CoreError::invalid(k, format!("must be finite and ≥ 0 (Pa), got {v}")));
+                }
+            }
+        }
+        self.material()?;
+        for (i, r) in self.rouleau.iter().enumerate() {
+            if r.count == 0 {
+                return Err(CoreError::invalid(&format!("cells.rouleau[{i}].count"), "must be at least 1"));
+            }
+            positive(&format!("cells.rouleau[{i}].spacing_um"), r.spacing_um, "µm")?;
+        }
+        Ok(())
+    }
+}
+
+impl Aggregation {
+    /// Checks the potential and its cutoff against the domain's periodic lengths `periods` (the
+    /// neighbour search sees each image once only within half the shortest period).
+    pub fn validate(&self, periods: [Option<f64>; 3]) -> Result<(), CoreError> {
+        positive("aggregation.de_uj_per_m2", self.de_uj_per_m2, "µJ/m²")?;
+        positive("aggregation.beta_per_nm", self.beta_per_nm, "1/nm")?;
+        positive("aggregation.r0_nm", self.r0_nm, "nm")?;
+        positive("aggregation.cutoff_um", self.cutoff_um, "µm")?;
+        positive("aggregation.coarse_grained_width_um", self.coarse_grained_width_um, "µm")?;
+        let half = 0.5 * periods.iter().flatten().fold(f64::INFINITY, |m, &p| m.min(p));
+        if self.cutoff_um > half {
+            return Err(CoreError::invalid(
+                "aggregation.cutoff_um",
+                format!(
+                    "{} µm exceeds half the shortest periodic length of the domain ({half} µm)",
+                    self.cutoff_um
+                ),
+            ));
+        }
+        Ok(())
+    }
+}

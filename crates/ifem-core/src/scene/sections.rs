@@ -1,0 +1,201 @@
+//! The scene's `[flow]`, `[time]`, `[output]` tables and its effects choice, each with its
+//! checks.
+
+use serde::{Deserialize, Serialize};
+
+use crate::coupling::StiffeningForm;
+use crate::{CoreError, positive};
+
+/// Plasma and wall motion.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Flow {
+    /// Shear rate γ̇ (1/s); walls at ±γ̇H/2. Default 0.5 (the paper's Table 2).
+    pub shear_rate_per_s: f64,
+    /// Plasma viscosity (Pa·s). Default 1e-3 (the paper's 0.01 poise).
+    pub viscosity_pa_s: f64,
+    /// Plasma density (g/cm³). Default 1 (paper Table 1).
+    pub density_g_cm3: f64,
+}
+
+impl Default for Flow {
+    fn default() -> Self {
+        Self { shear_rate_per_s: 0.5, viscosity_pa_s: 1e-3, density_g_cm3: 1.0 }
+    }
+}
+
+/// Integrator choice in a scene.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum IntegratorChoice {
+    /// Semi-implicit when Δt·G/μ > 1 (always at the paper's values), explicit otherwise.
+    Auto,
+    /// [`crate::coupling::Integrator::SemiImplicit`].
+    SemiImplicit,
+    /// [`crate::coupling::Integrator::Explicit`].
+    Explicit,
+}
+
+/// Time stepping.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Time {
+    /// Time step (s). Default 1e-3 (the paper's §3.2).
+    pub dt_s: f64,
+    /// End time (s). Default 0.1.
+    pub end_s: f64,
+    /// µ_eff is averaged over `t ≥ average_from_s` (after the transient). Default 0.
+    pub average_from_s: f64,
+    /// Integrator. Default auto.
+    pub integrator: IntegratorChoice,
+    /// Largest number of explicit sub-steps per step. Default 1000.
+    pub max_substeps: usize,
+    /// Steps between stability measurements. Default 50.
+    pub stability_check_every: usize,
+    /// Initial factor α of the semi-implicit stiffness κ_e = α Δt G ψ_e (dimensionless).
+    /// Default 1; raised automatically when the measured stability number exceeds 1.
+    pub stiffening: f64,
+    /// Raise α when the stability number exceeds 1. Default true; `false` keeps α fixed (for
+    /// studying the stability bound: λ > 2 diverges).
+    pub adapt_stiffening: bool,
+    /// Largest allowed |V/V₀ − 1| of any cell before the run stops as diverged. Default 0.05.
+    pub max_volume_drift: f64,
+    /// Form of the semi-implicit stiffness: "auto" (default: rigid tie with the direct solver),
+    /// "rigid-tie" or "element-viscosity" ([`crate::coupling::StiffeningForm`]).
+    pub stiffening_form: StiffeningForm,
+}
+
+impl Default for Time {
+    fn default() -> Self {
+        Self {
+            dt_s: 1e-3,
+            end_s: 0.1,
+            average_from_s: 0.0,
+            integrator: IntegratorChoice::Auto,
+            max_substeps: 1000,
+            stability_check_every: 50,
+            stiffening: 1.0,
+            adapt_stiffening: true,
+            max_volume_drift: 0.05,
+            stiffening_form: StiffeningForm::Auto,
+        }
+    }
+}
+
+/// Effects: `"auto"` or an explicit list.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum EffectsChoice {
+    /// `"auto"`: the dimensionless numbers decide.
+    Auto(AutoWord),
+    /// e.g. `["elasticity", "aggregation", "walls", "periodicity"]`.
+    List(Vec<EffectName>),
+}
+
+impl Default for EffectsChoice {
+    fn default() -> Self {
+        EffectsChoice::Auto(AutoWord::Auto)
+    }
+}
+
+/// The word `auto`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum AutoWord {
+    /// auto
+    Auto,
+}
+
+/// One physical effect (DESIGN §6).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum EffectName {
+    /// Fluid inertia (Navier–Stokes).
+    Inertia,
+    /// Cell elasticity (eq. 14).
+    Elasticity,
+    /// Cell–cell aggregation (eq. 15).
+    Aggregation,
+    /// Moving walls (the Couette drive).
+    Walls,
+    /// Periodic x and z.
+    Periodicity,
+    /// Buoyancy of cells denser than plasma.
+    Gravity,
+}
+
+/// Outputs.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Output {
+    /// Output directory. Default "out/shear".
+    pub dir: String,
+    /// Observables row every this many steps. Default 1.
+    pub every: usize,
+    /// ParaView fields (`fields/*.vtu`, `fluid.pvd`, `cells.pvd`) every this many steps and at
+    /// the end; 0 = none. Default 10.
+    pub fields_every: usize,
+    /// Checkpoint (`checkpoint.msgpack`) every this many steps and at the end. Default 10.
+    pub checkpoint_every: usize,
+}
+
+impl Default for Output {
+    fn default() -> Self {
+        Self { dir: "out/shear".into(), every: 1, fields_every: 10, checkpoint_every: 10 }
+    }
+}
+
+impl Flow {
+    /// Checks the plasma and the shear (names the field and the reason).
+    pub fn validate(&self) -> Result<(), CoreError> {
+        positive("flow.shear_rate_per_s", self.shear_rate_per_s, "1/s")?;
+        positive("flow.viscosity_pa_s", self.viscosity_pa_s, "Pa·s")?;
+        positive("flow.density_g_cm3", self.density_g_cm3, "g/cm³")?;
+        Ok(())
+    }
+}
+
+impl Time {
+    /// Checks the time stepping (names the field and the reason).
+    pub fn validate(&self) -> Result<(), CoreError> {
+        positive("time.dt_s", self.dt_s, "s")?;
+        positive("time.end_s", self.end_s, "s")?;
+        if self.dt_s > self.end_s {
+            return Err(CoreError::invalid(
+                "time.dt_s",
+                format!("time step {} s exceeds the end time {} s", self.dt_s, self.end_s),
+            ));
+        }
+        if !(self.average_from_s >= 0.0 && self.average_from_s < self.end_s) {
+            return Err(CoreError::invalid(
+                "time.average_from_s",
+                format!("must lie in [0, end_s = {}) s, got {}", self.end_s, self.average_from_s),
+            ));
+        }
+        if self.max_substeps == 0 {
+            return Err(CoreError::invalid("time.max_substeps", "must be at least 1"));
+        }
+        if self.stability_check_every == 0 {
+            return Err(CoreError::invalid("time.stability_check_every", "must be at least 1"));
+        }
+        positive("time.stiffening", self.stiffening, "dimensionless")?;
+        positive("time.max_volume_drift", self.max_volume_drift, "dimensionless")?;
+        Ok(())
+    }
+}
+
+impl Output {
+    /// Checks the outputs (names the field and the reason).
+    pub fn validate(&self) -> Result<(), CoreError> {
+        if self.every == 0 {
+            return Err(CoreError::invalid("output.every", "must be at least 1"));
+        }
+        if self.checkpoint_every == 0 {
+            return Err(CoreError::invalid("output.checkpoint_every", "must be at least 1"));
+        }
+        if self.dir.trim().is_empty() {
+            return Err(CoreError::invalid("output.dir", "must not be empty"));
+        }
+        Ok(())
+    }
+}
