@@ -176,3 +176,22 @@ fn divergence_mid_run_writes_the_last_good_state() {
     ifem_core::output::vtk::read_vtu(&cells).unwrap();
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn an_unbounded_end_time() {
+    // a typo for 1.2: 5e13 steps, refused at once (before the mesh or the cells are built)
+    let t0 = std::time::Instant::now();
+    let scene = BASE.replace("end_s = 0.1", "end_s = 1e12");
+    let err = fails("unbounded", &scene, &[]);
+    expect(&err, &["invalid `time.end_s`", "5.000e13 steps", "time.max_steps = 1000000"]);
+    assert!(t0.elapsed().as_secs_f64() < 5.0, "refused at once, took {:?}", t0.elapsed());
+}
+
+#[test]
+fn outputs_larger_than_the_free_space() {
+    // raised on purpose, but 2e10 frames of a 3,000-node mesh do not fit on any disk
+    let scene =
+        BASE.replace("end_s = 0.1", "end_s = 4e8\nmax_steps = 100000000000") + "[output]\nfields_every = 1\n";
+    let err = fails("disk", &scene, &[]);
+    expect(&err, &["would write about", "frames", "are free", "output.fields_every"]);
+}

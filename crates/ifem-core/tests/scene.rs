@@ -63,6 +63,7 @@ fn bad_values_name_the_field() {
         ("[[cells.place]]\ncenter_um = [40.0, 0.0, 0.0]", "cells[0]"),
         ("[[cells.place]]\ncenter_um = [16.0, 12.0, 0.0]", "cells[0]"),
         ("[output]\nevery = 0", "output.every"),
+        ("[time]\nend_s = 1e12", "time.end_s"),
     ] {
         let e = err(text);
         assert!(e.contains(field), "{text}: {e}");

@@ -26,8 +26,10 @@ use crate::output::{plot, prepare_dir, write_atomic};
 use crate::scene::Scene;
 use crate::{CoreError, Divergence};
 
+mod disk;
 mod summary;
 
+pub use disk::DiskEstimate;
 use summary::parameter_set;
 pub use summary::{PAPER_TABLE1_NODES, Summary, TubeSummary};
 
@@ -79,7 +81,8 @@ impl Run {
     /// frames to `out_dir/fields/` with `fluid.pvd` and `cells.pvd`, checkpoints to
     /// `out_dir/checkpoint.msgpack`, plots and `summary.json` at the end. The directory is
     /// created and checked for writing before the (possibly long) set-up; a directory holding the
-    /// checkpoint of an unfinished run is refused (resume it, or remove the checkpoint).
+    /// checkpoint of an unfinished run is refused (resume it, or remove the checkpoint), and so is
+    /// a run whose outputs would not fit in the directory's free space ([`DiskEstimate`]).
     pub fn new(scene: Scene, out_dir: Option<PathBuf>, solver: &SolverOptions) -> Result<Self, CoreError> {
         scene.validate()?;
         if let Some(dir) = &out_dir {
@@ -99,6 +102,10 @@ impl Run {
                     });
                 }
             }
+            let mesh = scene.geometry().mesh()?;
+            let particles = scene.cells.nodes as u64 * 11 / 10 + 64;
+            DiskEstimate::new(&scene, mesh.n_nodes() as u64, mesh.n_elements() as u64, particles)
+                .check_fits(dir)?;
         }
         let mut run = Self::set_up(scene, out_dir, solver)?;
         if let Some(dir) = run.out_dir.clone() {
@@ -200,7 +207,7 @@ impl Run {
 
     /// Steps to reach the end time.
     pub fn total_steps(&self) -> usize {
-        (self.scene.time.end_s / self.scene.time.dt_s - 1e-9).ceil() as usize
+        self.scene.time.steps() as usize
     }
 
     /// Whether the end time is reached.

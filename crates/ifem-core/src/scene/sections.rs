@@ -60,6 +60,10 @@ pub struct Time {
     pub adapt_stiffening: bool,
     /// Largest allowed |V/V₀ − 1| of any cell before the run stops as diverged. Default 0.05.
     pub max_volume_drift: f64,
+    /// Largest number of steps (`end_s / dt_s`) a scene may ask for. Default 1,000,000: a typo
+    /// such as `end_s = 1e12` is refused before any work instead of filling the disk; raise it
+    /// on purpose for a longer run.
+    pub max_steps: usize,
     /// Form of the semi-implicit stiffness: "auto" (default: rigid tie with the direct solver),
     /// "rigid-tie" or "element-viscosity" ([`crate::coupling::StiffeningForm`]).
     pub stiffening_form: StiffeningForm,
@@ -77,6 +81,7 @@ impl Default for Time {
             stiffening: 1.0,
             adapt_stiffening: true,
             max_volume_drift: 0.05,
+            max_steps: DEFAULT_MAX_STEPS,
             stiffening_form: StiffeningForm::Auto,
         }
     }
@@ -155,7 +160,15 @@ impl Flow {
     }
 }
 
+/// Default of [`Time::max_steps`].
+pub const DEFAULT_MAX_STEPS: usize = 1_000_000;
+
 impl Time {
+    /// Steps to reach the end time, `⌈end_s / dt_s⌉` (as a float: a typo may make it huge).
+    pub fn steps(&self) -> f64 {
+        (self.end_s / self.dt_s - 1e-9).ceil()
+    }
+
     /// Checks the time stepping (names the field and the reason).
     pub fn validate(&self) -> Result<(), CoreError> {
         positive("time.dt_s", self.dt_s, "s")?;
@@ -170,6 +183,16 @@ impl Time {
             return Err(CoreError::invalid(
                 "time.average_from_s",
                 format!("must lie in [0, end_s = {}) s, got {}", self.end_s, self.average_from_s),
+            ));
+        }
+        let steps = self.steps();
+        if steps > self.max_steps as f64 {
+            return Err(CoreError::invalid(
+                "time.end_s",
+                format!(
+                    "{} s at dt = {} s is {steps:.3e} steps, more than time.max_steps = {}; check time.end_s and time.dt_s, or raise time.max_steps on purpose",
+                    self.end_s, self.dt_s, self.max_steps
+                ),
             ));
         }
         if self.max_substeps == 0 {
