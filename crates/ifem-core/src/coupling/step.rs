@@ -49,19 +49,24 @@ impl Simulation {
         self.time += self.options.dt;
         self.steps += 1;
         let report = self.report(viscosity, flow_rate, adhesion, elastic, spins, substeps);
-        let Some(im) = self.immersed.as_ref() else { unreachable!("a coupled step has cells") };
         let bound = self.options.max_volume_drift;
-        if let Some((c, v)) =
-            report.relative_volumes.iter().enumerate().find(|(_, v)| (*v - 1.0).abs() > bound)
-        {
-            return Err(CoreError::Diverged {
-                step: self.steps,
-                time: self.time,
-                cause: Divergence::VolumeBound { cell: c, change: v - 1.0, bound, unstable: im.unstable() },
-                last_good: None,
-            });
+        if let Some(im) = &self.immersed {
+            let drifted = report.relative_volumes.iter().enumerate().find(|(_, v)| (*v - 1.0).abs() > bound);
+            if let Some((c, v)) = drifted {
+                return Err(CoreError::Diverged {
+                    step: self.steps,
+                    time: self.time,
+                    cause: Divergence::VolumeBound {
+                        cell: c,
+                        change: v - 1.0,
+                        bound,
+                        unstable: im.unstable(),
+                    },
+                    last_good: None,
+                });
+            }
+            check_inside(&self.geometry, &im.cells, im.margin, self.steps, self.time)?;
         }
-        check_inside(&self.geometry, &im.cells, im.margin, self.steps, self.time)?;
         self.last_fields = Some(fields);
         Ok(report)
     }
