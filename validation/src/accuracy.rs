@@ -49,7 +49,7 @@ fn scene(knob: Knob) -> Result<Scene> {
     s.time.end_s = 0.2;
     s.time.average_from_s = 0.0;
     match knob {
-        Knob::Mesh(e) => s.domain_mut().expect("the default shear scene is a box").elements = e,
+        Knob::Mesh(e) => s.domain.elements = e,
         Knob::Dt(dt) => s.time.dt_s = dt,
         Knob::Particles(n) => s.cells.nodes = n,
     }
@@ -107,9 +107,27 @@ fn child(knob: Knob) -> Result<Row> {
     Ok(row)
 }
 
-/// The three tables, as markdown, and their rows.
-pub fn tables() -> Result<(String, Vec<Row>)> {
-    let groups: [(&str, &str, Vec<Knob>); 3] = [
+/// A setting that could not be measured, and why.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct NotMeasured {
+    /// The setting.
+    pub knob: Knob,
+    /// The child's error.
+    pub reason: String,
+}
+
+/// What the three tables measured.
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+pub struct Accuracy {
+    /// One row per measured setting.
+    pub rows: Vec<Row>,
+    /// The settings that failed (memory, stability).
+    pub not_measured: Vec<NotMeasured>,
+}
+
+/// The three tables: title, column, settings (finest last).
+fn groups() -> [(&'static str, &'static str, Vec<Knob>); 3] {
+    [
         (
             "Fluid mesh (after the paper's Table 2: 0.088, 0.117, 0.124, 0.126 poise at 17,220 / 52,521 / 88,200 / 172,081 nodes)",
             "elements",
@@ -121,19 +139,38 @@ pub fn tables() -> Result<(String, Vec<Row>)> {
             "particles",
             [600, 1000, 1743, 3000].map(Knob::Particles).to_vec(),
         ),
-    ];
-    let mut md = String::new();
-    let mut all = Vec::new();
-    for (title, column, knobs) in groups {
+    ]
+}
+
+/// Which table a setting belongs to.
+fn group_of(k: &Knob) -> usize {
+    match k {
+        Knob::Mesh(_) => 0,
+        Knob::Dt(_) => 1,
+        Knob::Particles(_) => 2,
+    }
+}
+
+/// Runs every setting of the three tables, one child process each.
+pub fn measure() -> Accuracy {
+    let mut a = Accuracy::default();
+    for (_, _, knobs) in groups() {
         // a setting that fails (memory, stability) is reported, not fatal
-        let mut rows = Vec::new();
-        let mut failures = Vec::new();
         for k in knobs {
             match child(k) {
-                Ok(r) => rows.push(r),
-                Err(e) => failures.push(format!("{k:?}: {e:#}")),
+                Ok(r) => a.rows.push(r),
+                Err(e) => a.not_measured.push(NotMeasured { knob: k, reason: format!("{e:#}") }),
             }
         }
+    }
+    a
+}
+
+/// The three tables as markdown.
+pub fn markdown(a: &Accuracy) -> Result<String> {
+    let mut md = String::new();
+    for (g, (title, column, _)) in groups().into_iter().enumerate() {
+        let rows: Vec<&Row> = a.rows.iter().filter(|r| group_of(&r.knob) == g).collect();
         // the finest setting: the last of each list
         let finest = rows.last().map_or(f64::NAN, |r| r.mu_relative);
         writeln!(md, "\n#### {title}\n")?;
@@ -158,10 +195,9 @@ pub fn tables() -> Result<(String, Vec<Row>)> {
                 r.peak_rss_mb
             )?;
         }
-        for f in &failures {
-            writeln!(md, "\nNot measured: {f}")?;
+        for f in a.not_measured.iter().filter(|f| group_of(&f.knob) == g) {
+            writeln!(md, "\nNot measured: {:?}: {}", f.knob, f.reason)?;
         }
-        all.extend(rows);
     }
-    Ok((md, all))
+    Ok(md)
 }

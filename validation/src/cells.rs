@@ -4,12 +4,14 @@
 
 use anyhow::Result;
 use ifem_aggregation::{FitOptions, fit_morse_to, presets};
+use ifem_core::output::plot;
 use ifem_core::run::Run;
 use ifem_core::scene::Scene;
 use ifem_fluid::SolverOptions;
 use ifem_rkpm::kernel::{Kernel, Support};
 use ifem_rkpm::shape::{Basis, RkApproximation};
 use nalgebra::{Point3, Vector3};
+use serde::{Deserialize, Serialize};
 
 use crate::Case;
 
@@ -125,17 +127,28 @@ pub fn morse_fit() -> Result<Vec<Case>> {
     ])
 }
 
+/// One mesh of Einstein's case.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct EinsteinRow {
+    /// Element size (µm).
+    pub h_um: f64,
+    /// Intrinsic viscosity [µ] = (µ_eff/µ − 1)/φ.
+    pub intrinsic: f64,
+    /// Volume fraction φ.
+    pub haematocrit: f64,
+    /// Wall seconds per step.
+    pub seconds_per_step: f64,
+}
+
+/// Sphere radius and box edge of Einstein's case (µm).
+const EINSTEIN_R_UM: f64 = 3.0;
+const EINSTEIN_L_UM: f64 = 18.0;
+
 /// One rigid sphere in the middle of a sheared periodic box: the intrinsic viscosity
-/// [µ] = (µ_eff/µ − 1)/φ on uniform meshes, and its h → 0 limit.
-///
-/// The immersed sphere's hydrodynamic radius is r + c h (the transfer kernel's width); with
-/// [µ] = [µ]₀ (r_eff/r)³ the cube root of [µ] is linear in h, and its intercept gives [µ]₀,
-/// to compare with Einstein's 2.5 (paper eq. 21). The single sphere sees its periodic images
-/// (φ = 1.9 %) and the walls (H = 6r), which raise [µ] by a few per cent (Batchelor & Green's
-/// 2.5 + 6.2φ gives 2.62 at this φ): hence the 10 % tolerance.
-pub fn einstein(quick: bool, out: &std::path::Path) -> Result<Vec<Case>> {
+/// [µ] = (µ_eff/µ − 1)/φ on uniform meshes (one row each).
+pub fn einstein_measure(quick: bool) -> Result<Vec<EinsteinRow>> {
     let meshes: &[usize] = if quick { &[12, 18] } else { &[12, 18, 24] };
-    let (r, l) = (3.0, 18.0);
+    let (r, l) = (EINSTEIN_R_UM, EINSTEIN_L_UM);
     let mut rows = Vec::new();
     for &n in meshes {
         let text = format!(
@@ -154,33 +167,51 @@ pub fn einstein(quick: bool, out: &std::path::Path) -> Result<Vec<Case>> {
         }
         let s = run.finish()?;
         let intrinsic = (s.mu_relative - 1.0) / s.haematocrit;
-        rows.push((l / n as f64, intrinsic, s.haematocrit, s.seconds_per_step));
+        rows.push(EinsteinRow {
+            h_um: l / n as f64,
+            intrinsic,
+            haematocrit: s.haematocrit,
+            seconds_per_step: s.seconds_per_step,
+        });
         eprintln!("  Einstein {n}³: h = {:.3} µm, [µ] = {intrinsic:.4}", l / n as f64);
     }
-    // least-squares line of [µ]^{1/3} against h
+    Ok(rows)
+}
+
+/// The least-squares line of [µ]^{1/3} against h: (intercept, slope).
+///
+/// The immersed sphere's hydrodynamic radius is r + c h (the transfer kernel's width); with
+/// [µ] = [µ]₀ (r_eff/r)³ the cube root of [µ] is linear in h, and its intercept cubed is [µ]₀.
+pub fn einstein_fit(rows: &[EinsteinRow]) -> (f64, f64) {
     let m = rows.len() as f64;
-    let (sx, sy) = rows.iter().fold((0.0, 0.0), |(a, b), r| (a + r.0, b + r.1.cbrt()));
+    let (sx, sy) = rows.iter().fold((0.0, 0.0), |(a, b), r| (a + r.h_um, b + r.intrinsic.cbrt()));
     let (mx, my) = (sx / m, sy / m);
-    let sxy: f64 = rows.iter().map(|r| (r.0 - mx) * (r.1.cbrt() - my)).sum();
-    let sxx: f64 = rows.iter().map(|r| (r.0 - mx).powi(2)).sum();
+    let sxy: f64 = rows.iter().map(|r| (r.h_um - mx) * (r.intrinsic.cbrt() - my)).sum();
+    let sxx: f64 = rows.iter().map(|r| (r.h_um - mx).powi(2)).sum();
     let slope = sxy / sxx;
-    let limit = (my - slope * mx).powi(3);
-    let cube_root_limit = my - slope * mx;
+    (my - slope * mx, slope)
+}
+
+/// Einstein's case from its rows: the h → 0 limit of [µ] against 2.5 (paper eq. 21). The single
+/// sphere sees its periodic images (φ = 1.9 %) and the walls (H = 6r), which raise [µ] by a few
+/// per cent (Batchelor & Green's 2.5 + 6.2φ gives 2.62 at this φ): hence the 10 % tolerance.
+pub fn einstein_case(rows: &[EinsteinRow]) -> Case {
+    let r = EINSTEIN_R_UM;
+    let (cube_root_limit, _) = einstein_fit(rows);
+    let limit = cube_root_limit.powi(3);
     // effective radius excess per element size on each mesh
-    let excess: Vec<String> =
-        rows.iter().map(|(h, mu, _, _)| format!("{:.2}", r * ((mu / limit).cbrt() - 1.0) / h)).collect();
-    let table: Vec<String> =
-        rows.iter().map(|(h, mu, _, sps)| format!("h {h:.3} µm: [µ] {mu:.3} ({sps:.1} s/step)")).collect();
+    let excess: Vec<String> = rows
+        .iter()
+        .map(|row| format!("{:.2}", r * ((row.intrinsic / limit).cbrt() - 1.0) / row.h_um))
+        .collect();
+    let table: Vec<String> = rows
+        .iter()
+        .map(|row| {
+            format!("h {:.3} µm: [µ] {:.3} ({:.1} s/step)", row.h_um, row.intrinsic, row.seconds_per_step)
+        })
+        .collect();
     let err = limit / 2.5 - 1.0;
-    let points: Vec<(f64, f64)> = rows.iter().map(|r| (r.0, r.1)).collect();
-    ifem_core::output::plot::line_plot(
-        &out.join("einstein.png"),
-        "Einstein: intrinsic viscosity of one rigid sphere against the element size",
-        "element size h (µm)",
-        "[µ] = (µ_eff/µ − 1)/φ",
-        &points,
-    )?;
-    Ok(vec![Case {
+    Case {
         name: "Einstein, one rigid sphere r = 3 µm in an 18³ µm sheared box (φ = 1.94 %)".into(),
         quantity: "intrinsic viscosity [µ]₀, h → 0 (cube root linear in h)".into(),
         reference: "2.5 (eq. 21)".into(),
@@ -192,5 +223,50 @@ pub fn einstein(quick: bool, out: &std::path::Path) -> Result<Vec<Case>> {
             table.join("; "),
             excess.join(", ")
         ),
-    }])
+    }
+}
+
+/// The plot of Einstein's case: [µ] on each mesh, the fit used for the extrapolation down to
+/// h = 0, and Einstein's 2.5 there.
+pub fn einstein_plot(rows: &[EinsteinRow], path: &std::path::Path) -> Result<()> {
+    let (a, b) = einstein_fit(rows);
+    let h_max = rows.iter().map(|r| r.h_um).fold(0.0, f64::max);
+    let points: Vec<(f64, f64)> = rows.iter().map(|r| (r.h_um, r.intrinsic)).collect();
+    let fit: Vec<(f64, f64)> = (0..=40)
+        .map(|k| {
+            let h = h_max * k as f64 / 40.0;
+            (h, (a + b * h).powi(3))
+        })
+        .collect();
+    let phi = rows.first().map_or(f64::NAN, |r| r.haematocrit);
+    let figure = plot::Figure {
+        title: "Einstein: intrinsic viscosity of one rigid sphere against the element size".into(),
+        caption: format!(
+            "parameter set: paper's printed constants (hardened cells, rigid tie), no aggregation; r = {EINSTEIN_R_UM} µm in an {EINSTEIN_L_UM}³ µm sheared box, φ = {:.2} %",
+            100.0 * phi
+        ),
+        x_label: "element size h (µm)".into(),
+        y_label: "[µ] = (µ_eff/µ − 1)/φ (–)".into(),
+        series: vec![
+            plot::Series::new("ours: one step on each uniform mesh", &points, plot::Style::Markers),
+            plot::Series::new(
+                format!(
+                    "fit used for the extrapolation: [µ]^(1/3) linear in h, [µ]₀ = {:.3} at h = 0",
+                    a.powi(3)
+                ),
+                &fit,
+                plot::Style::Dashed,
+            ),
+            plot::Series::new("Einstein's 2.5 at h = 0 (paper eq. 21)", &[(0.0, 2.5)], plot::Style::Markers),
+        ],
+        notes: vec![
+            "the immersed sphere drags the fluid as if its radius were r + 1.1 h, so [µ] = [µ]₀ (1 + 1.1 h/r)³ falls towards [µ]₀ as the mesh is refined".into(),
+            format!(
+                "at this φ the periodic images raise [µ] a little: Batchelor & Green's 2.5 + 6.2φ = {:.2}",
+                2.5 + 6.2 * phi
+            ),
+        ],
+    };
+    plot::figure(path, &figure)?;
+    Ok(())
 }

@@ -3,15 +3,22 @@
 //!
 //! `cargo run --release -p validation [-- --quick] [--out DIR]`: the analytic fluid cases, the RK
 //! reproducing conditions, the Morse fit, Einstein's dilute suspension ([`cells`]); the full run
-//! adds the paper's three trends through the sweeps ([`trends`], cases kept in `out/sweeps/`).
+//! adds the accuracy tables ([`accuracy`]) and the paper's three trends through the sweeps
+//! ([`trends`], cases kept in `out/sweeps/`), each judged against its measured numerical
+//! uncertainty.
+//!
+//! `-- --rejudge [--out DIR]` re-judges the full report stored in DIR without running anything:
+//! the trend verdicts recomputed by the current code from the stored measurements, the plots
+//! redrawn, every other case copied as measured ([`stored`]).
 
 mod accuracy;
 mod cells;
+mod stored;
 mod trends;
 
 use std::f64::consts::PI;
 use std::fmt::Write as _;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -23,10 +30,10 @@ use ifem_fluid::{
     Axis, BoundaryConditions, BoxMesh, FluidParams, Mesh, NavierStokesFlow, NewtonOptions, SolverOptions,
     StokesFlow,
 };
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// One validation case: reference, measured value, tolerance, verdict.
-#[derive(Debug, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Case {
     /// What is computed, on which mesh.
     pub name: String,
@@ -233,63 +240,57 @@ fn machine() -> String {
     format!("{model}, {cores} cores")
 }
 
-fn main() -> Result<()> {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    if let [flag, spec] = args.as_slice() {
-        if flag == "--accuracy-case" {
-            return accuracy::run_case(spec);
-        }
-    }
-    let quick = args.iter().any(|a| a == "--quick");
-    let out = args
-        .iter()
-        .position(|a| a == "--out")
-        .and_then(|i| args.get(i + 1))
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("report"));
-    if let Some(bad) = args.iter().find(|a| a.starts_with("--") && *a != "--quick" && *a != "--out") {
-        anyhow::bail!("unknown option `{bad}` (expected --quick, --out DIR)");
-    }
-    std::fs::create_dir_all(&out)
-        .with_context(|| format!("creating the report directory {}", out.display()))?;
-    let t0 = Instant::now();
-    let mut cases = vec![couette()?, plane_poiseuille(quick)?];
-    cases.extend(pipe_poiseuille(quick)?);
-    cases.push(kovasznay(20.0, quick)?);
-    cases.push(kovasznay(40.0, quick)?);
-    cases.extend(cells::rk_reproducing()?);
-    cases.extend(cells::morse_fit()?);
-    cases.extend(cells::einstein(quick, &out)?);
-    let mut accuracy_md = String::new();
-    let mut accuracy_rows = Vec::new();
-    if !quick {
-        let sweeps = PathBuf::from("out/sweeps");
-        cases.push(trends::shear_thinning(&sweeps)?);
-        cases.push(trends::stiffness(&sweeps)?);
-        cases.push(trends::fahraeus_lindqvist(&sweeps)?);
-        for name in ["shear-rate", "stiffness", "diameter"] {
-            let png = sweeps.join(format!("{name}.png"));
-            if png.exists() {
-                std::fs::copy(&png, out.join(format!("sweep-{name}.png")))?;
-            }
-        }
-        (accuracy_md, accuracy_rows) = accuracy::tables()?;
-    }
-    let seconds = t0.elapsed().as_secs_f64();
+/// How the trend cases are judged, for the report.
+const TREND_RULE: &str = "A trend case passes only when its trend runs the paper's way by more than its numerical uncertainty, measured for the compared cases in the time-step table above: µ's change between the two cases' steps when they differ, plus µ's change when the coarser step is halved (the step's error at the compared setting, which the two cases need not share: the tie damps deformation with α·Δt·G, different for every stiffness and shear rate). The parts are added (systematic, not independent). Mesh and particle count are the same in both cases of each comparison; their tables give the bias of µ itself, not of a ratio, and are quoted, not added. The fluid solves are direct, so no solver tolerance enters. Each verdict states the trend, the uncertainty with its parts and the margin.";
+
+/// A report: its cases and what its plots and a later re-judging need.
+struct Report {
+    cases: Vec<Case>,
+    quick: bool,
+    accuracy: Option<accuracy::Accuracy>,
+    einstein: Vec<cells::EinsteinRow>,
+    trends: Option<trends::Data>,
+    /// When, where, how long the measuring run took.
+    seconds: f64,
+    date: String,
+    machine: String,
+    /// Set when re-judged: when, where, and from which sources.
+    rejudged: Option<serde_json::Value>,
+    /// When re-judged: the JSON text of every copied case (`None`: computed now) and of the
+    /// accuracy rows, written back as stored.
+    raw: Option<(Vec<Option<String>>, String)>,
+}
+
+/// Writes `report.md` and `report.json` to `out` (through temporaries).
+fn write_report(out: &Path, r: &Report) -> Result<()> {
     let mut md = String::new();
     writeln!(md, "# Validation report\n")?;
-    writeln!(
-        md,
-        "Mode: {}; run time {seconds:.1} s; {}; machine: {}.\n",
-        if quick { "quick" } else { "full" },
-        utc_now(),
-        machine()
-    )?;
+    let mode = if r.quick { "quick" } else { "full" };
+    match &r.rejudged {
+        None => {
+            writeln!(md, "Mode: {mode}; run time {:.1} s; {}; machine: {}.\n", r.seconds, r.date, r.machine)?
+        }
+        Some(j) => {
+            writeln!(
+                md,
+                "Mode: {mode}, re-judged. Measured: run time {:.1} s; {}; machine: {}.\n",
+                r.seconds, r.date, r.machine
+            )?;
+            let sources: Vec<&str> =
+                j["sources"].as_array().map_or(Vec::new(), |a| a.iter().filter_map(|v| v.as_str()).collect());
+            writeln!(
+                md,
+                "Re-judged {} (`cargo run --release -p validation -- --rejudge`): the trend verdicts recomputed by the current rule from the measurements of that run and the plots redrawn from them; no simulation was re-run, every other case is as measured. Sources: {}.\n",
+                j["date"].as_str().unwrap_or(""),
+                sources.join("; ")
+            )?;
+        }
+    }
     writeln!(md, "| case | quantity | reference | measured | tolerance | result | detail |")?;
     writeln!(md, "|---|---|---|---|---|---|---|")?;
     // a `|` inside a cell would end it
     let cell = |t: &str| t.replace('|', "\\|");
-    for c in &cases {
+    for c in &r.cases {
         writeln!(
             md,
             "| {} | {} | {} | {:.6e} | {} | {} | {} |",
@@ -304,29 +305,165 @@ fn main() -> Result<()> {
         eprintln!("{} {}: {:.6e} ({})", if c.pass { "PASS" } else { "FAIL" }, c.name, c.measured, c.detail);
     }
     writeln!(md, "\n![Einstein](einstein.png)\n")?;
-    if !quick {
+    if let (Some(acc), Some(t)) = (&r.accuracy, &r.trends) {
         writeln!(md, "## The paper's trends (sweeps)\n")?;
+        writeln!(md, "{TREND_RULE}\n")?;
+        md.push_str(&trends::summary_md(t, &acc.rows)?);
         writeln!(
             md,
-            "![shear rate](sweep-shear-rate.png)\n![stiffness](sweep-stiffness.png)\n![diameter](sweep-diameter.png)\n"
+            "\n![shear rate](sweep-shear-rate.png)\n![stiffness](sweep-stiffness.png)\n![diameter](sweep-diameter.png)\n"
         )?;
         writeln!(
             md,
             "## Accuracy against time\n\nMachine: {}; each row a separate process, 0.2 s of shear-app's default scene (2-cell rouleau, 3 1/s, coarse-grained aggregation, rigid tie); difference from the finest setting of its table.",
-            machine()
+            r.machine
         )?;
-        md.push_str(&accuracy_md);
+        md.push_str(&accuracy::markdown(acc)?);
         md.push_str(HONESTY);
     }
-    let json = serde_json::json!({ "cases": cases, "accuracy": accuracy_rows, "mode": if quick { "quick" } else { "full" }, "seconds": seconds, "date": utc_now(), "machine": machine() });
+    // copied cases and rows go back as stored: placeholders now, their text after printing
+    let placeholder = |k: usize| format!("@@stored-{k}@@");
+    let (cases, rows, stored_text) = match &r.raw {
+        Some((raw_cases, raw_rows)) => {
+            let mut stored_text = vec![(placeholder(0), raw_rows.clone())];
+            let mut cases = Vec::new();
+            for (c, raw) in r.cases.iter().zip(raw_cases) {
+                match raw {
+                    Some(t) => {
+                        stored_text.push((placeholder(stored_text.len()), t.clone()));
+                        cases.push(serde_json::Value::from(stored_text[stored_text.len() - 1].0.clone()));
+                    }
+                    None => cases.push(serde_json::to_value(c)?),
+                }
+            }
+            (serde_json::Value::from(cases), serde_json::Value::from(placeholder(0)), stored_text)
+        }
+        None => (
+            serde_json::to_value(&r.cases)?,
+            serde_json::to_value(r.accuracy.as_ref().map_or(Vec::new(), |a| a.rows.clone()))?,
+            Vec::new(),
+        ),
+    };
+    let json = serde_json::json!({
+        "cases": cases,
+        "accuracy": rows,
+        "accuracy_not_measured": r.accuracy.as_ref().map(|a| a.not_measured.clone()),
+        "einstein": r.einstein,
+        "trends": r.trends,
+        "mode": mode,
+        "seconds": r.seconds,
+        "date": r.date,
+        "machine": r.machine,
+        "rejudged": r.rejudged,
+    });
+    let mut json_text = serde_json::to_string_pretty(&json)?;
+    for (key, text) in &stored_text {
+        json_text = json_text.replacen(&format!("\"{key}\""), text, 1);
+    }
     // write both files through temporaries so a crash never leaves a half report
-    for (name, text) in [("report.md", md), ("report.json", serde_json::to_string_pretty(&json)?)] {
+    for (name, text) in [("report.md", md), ("report.json", json_text)] {
         let tmp = out.join(format!(".{name}.tmp"));
         std::fs::write(&tmp, text).with_context(|| format!("writing {}", tmp.display()))?;
         std::fs::rename(&tmp, out.join(name))?;
     }
     eprintln!("report written to {}", out.display());
-    let failed = cases.iter().filter(|c| !c.pass).count();
+    let failed = r.cases.iter().filter(|c| !c.pass).count();
     anyhow::ensure!(failed == 0, "{failed} validation case(s) failed");
     Ok(())
+}
+
+/// Re-judges the full report stored in `out` ([`stored`]).
+fn rejudge(out: &Path) -> Result<()> {
+    let sweeps = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("sweeps");
+    let s = stored::load(out, &sweeps)?;
+    let new = trends::cases(&s.trends, &s.accuracy.rows)?;
+    let (mut cases, mut raw_cases) = (Vec::new(), Vec::new());
+    for (c, raw) in s.cases.into_iter().zip(s.raw_cases) {
+        if !trends::is_trend_case(&c.name) {
+            cases.push(c);
+            raw_cases.push(Some(raw));
+        }
+    }
+    raw_cases.extend(new.iter().map(|_| None));
+    cases.extend(new);
+    cells::einstein_plot(&s.einstein, &out.join("einstein.png"))?;
+    trends::plots(&s.trends, &s.accuracy.rows, out)?;
+    let rejudged = serde_json::json!({ "date": utc_now(), "machine": machine(), "sources": s.sources });
+    write_report(
+        out,
+        &Report {
+            cases,
+            quick: false,
+            accuracy: Some(s.accuracy),
+            einstein: s.einstein,
+            trends: Some(s.trends),
+            seconds: s.seconds,
+            date: s.date,
+            machine: s.machine,
+            rejudged: Some(rejudged),
+            raw: Some((raw_cases, s.raw_accuracy)),
+        },
+    )
+}
+
+fn main() -> Result<()> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    if let [flag, spec] = args.as_slice() {
+        if flag == "--accuracy-case" {
+            return accuracy::run_case(spec);
+        }
+    }
+    let quick = args.iter().any(|a| a == "--quick");
+    let rejudge_only = args.iter().any(|a| a == "--rejudge");
+    let out = args
+        .iter()
+        .position(|a| a == "--out")
+        .and_then(|i| args.get(i + 1))
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("report"));
+    if let Some(bad) =
+        args.iter().find(|a| a.starts_with("--") && !["--quick", "--out", "--rejudge"].contains(&a.as_str()))
+    {
+        anyhow::bail!("unknown option `{bad}` (expected --quick, --rejudge, --out DIR)");
+    }
+    anyhow::ensure!(!(quick && rejudge_only), "--rejudge re-judges a full report; it takes no --quick");
+    std::fs::create_dir_all(&out)
+        .with_context(|| format!("creating the report directory {}", out.display()))?;
+    if rejudge_only {
+        return rejudge(&out);
+    }
+    let t0 = Instant::now();
+    let mut cases = vec![couette()?, plane_poiseuille(quick)?];
+    cases.extend(pipe_poiseuille(quick)?);
+    cases.push(kovasznay(20.0, quick)?);
+    cases.push(kovasznay(40.0, quick)?);
+    cases.extend(cells::rk_reproducing()?);
+    cases.extend(cells::morse_fit()?);
+    let einstein = cells::einstein_measure(quick)?;
+    cases.push(cells::einstein_case(&einstein));
+    cells::einstein_plot(&einstein, &out.join("einstein.png"))?;
+    let (mut acc, mut data) = (None, None);
+    if !quick {
+        // the accuracy tables first: the trend cases are judged against the time-step table
+        let a = accuracy::measure();
+        let d = trends::measure(Path::new("out/sweeps"))?;
+        cases.extend(trends::cases(&d, &a.rows)?);
+        trends::plots(&d, &a.rows, &out)?;
+        (acc, data) = (Some(a), Some(d));
+    }
+    write_report(
+        &out,
+        &Report {
+            cases,
+            quick,
+            accuracy: acc,
+            einstein,
+            trends: data,
+            seconds: t0.elapsed().as_secs_f64(),
+            date: utc_now(),
+            machine: machine(),
+            rejudged: None,
+            raw: None,
+        },
+    )
 }

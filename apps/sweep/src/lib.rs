@@ -99,7 +99,7 @@ pub fn cases(args: &Options) -> Result<Vec<Case>> {
             for d in args.values.clone().unwrap_or_else(|| vec![20.0, 25.0, 30.0]) {
                 anyhow::ensure!(d > 0.0 && d.is_finite(), "--values: diameters must be positive, got {d}");
                 let mut s = Scene::from_toml(TUBE_SCENE)?;
-                let t = s.tube_mut().context("the tube scene has a [tube]")?;
+                let t = s.tube.as_mut().context("the tube scene has a [tube]")?;
                 t.diameter_um = d;
                 // keep the wall elements about 1.3 µm wide (the wall-clearance check needs ~2.6 of them)
                 t.core_elements = ((std::f64::consts::PI * d / (4.0 * 1.3)).round() as usize).max(4);
@@ -194,7 +194,7 @@ pub fn sweep(args: &Options) -> Result<Vec<(Case, Result<Summary>)>> {
     let mut csv = String::from(
         "# each case is a full run; its parameter set is in the last column\ncase,value,mu_pa_s,mu_relative,adhesion_energy_final_aj,max_volume_drift,haematocrit,steps,seconds_per_step,status,parameter_set\n",
     );
-    let mut points = Vec::new();
+    let mut points: Vec<Point> = Vec::new();
     let mut failed = 0;
     for (i, r) in &results {
         let c = &cases[*i];
@@ -213,7 +213,13 @@ pub fn sweep(args: &Options) -> Result<Vec<(Case, Result<Summary>)>> {
                     s.seconds_per_step,
                     s.parameter_set
                 ));
-                points.push((c.value, rel));
+                points.push(Point {
+                    value: c.value,
+                    mu_relative: rel,
+                    dt_s: s.dt_s,
+                    haematocrit: s.haematocrit,
+                    parameter_set: s.parameter_set.clone(),
+                });
             }
             Err(e) => {
                 failed += 1;
@@ -229,25 +235,108 @@ pub fn sweep(args: &Options) -> Result<Vec<(Case, Result<Summary>)>> {
     }
     let table = args.out.join(format!("{name}.csv"));
     write_atomic(&table, csv.as_bytes())?;
-    let (x, title) = match args.kind {
-        Kind::ShearRate => {
-            ("shear rate (1/s)", "relative viscosity µ_eff/µ against shear rate (paper Fig. 12)")
-        }
-        Kind::Stiffness => (
-            "shear modulus / normal",
-            "relative viscosity µ_eff/µ against cell stiffness at 2.5 1/s (Fig. 17)",
-        ),
-        Kind::Diameter => {
-            ("tube diameter (µm)", "relative apparent viscosity against tube diameter (Fig. 21)")
-        }
-    };
-    points.sort_by(|a, b| a.0.total_cmp(&b.0));
+    points.sort_by(|a, b| a.value.total_cmp(&b.value));
     if !points.is_empty() {
-        plot::line_plot(&args.out.join(format!("{name}.png")), title, x, "relative viscosity", &points)?;
+        plot::figure(&args.out.join(format!("{name}.png")), &figure(args.kind, &points))?;
     }
     eprintln!("sweep: table {}, plot {}", table.display(), args.out.join(format!("{name}.png")).display());
     let _ = failed;
     let mut results = results;
     results.sort_by_key(|(i, _)| *i);
     Ok(cases.into_iter().zip(results.into_iter().map(|(_, r)| r)).collect())
+}
+
+/// One finished case as plotted.
+#[derive(Debug, Clone)]
+pub struct Point {
+    /// The swept value (abscissa).
+    pub value: f64,
+    /// µ_eff/µ (box) or µ_rel (tube).
+    pub mu_relative: f64,
+    /// Its time step (s).
+    pub dt_s: f64,
+    /// Its haematocrit.
+    pub haematocrit: f64,
+    /// Its parameter set (`Summary::parameter_set`).
+    pub parameter_set: String,
+}
+
+/// The part of a parameter set before its first `;`: which parameters (the paper's printed
+/// values or coarse-grained aggregation).
+fn parameter_family(p: &str) -> &str {
+    p.split(';').next().unwrap_or(p).trim()
+}
+
+/// The plot of a sweep: our points (each case's step beside it when the steps differ), a caption
+/// naming the parameter set, and beside ours what the paper gives for the same curve — a
+/// reference line where one exists, otherwise its trend in words (Figs. 12, 17 and 21 print no
+/// values).
+pub fn figure(kind: Kind, points: &[Point]) -> plot::Figure {
+    let xy: Vec<(f64, f64)> = points.iter().map(|p| (p.value, p.mu_relative)).collect();
+    let mut families: Vec<&str> = points.iter().map(|p| parameter_family(&p.parameter_set)).collect();
+    families.dedup();
+    let caption = format!("parameter set: {}", families.join(" / "));
+    let steps_differ = points.windows(2).any(|w| (w[0].dt_s - w[1].dt_s).abs() > 1e-12);
+    let dt_note = match points.first() {
+        Some(p) if !steps_differ => format!("; dt = {} s in every case", p.dt_s),
+        _ => String::new(),
+    };
+    let phi = points.first().map_or(f64::NAN, |p| p.haematocrit);
+    let mut ours = plot::Series::new("ours", &xy, plot::Style::Line);
+    if kind == Kind::Diameter {
+        ours = ours
+            .with_point_labels(points.iter().map(|p| format!("φ {:.1} %", 100.0 * p.haematocrit)).collect());
+    } else if steps_differ {
+        ours = ours.with_point_labels(points.iter().map(|p| format!("dt {} s", p.dt_s)).collect());
+    }
+    let (title, x_label, y_label, label, notes, reference) = match kind {
+        Kind::ShearRate => (
+            "µ_eff/µ against shear rate (paper Fig. 12)",
+            "shear rate (1/s)",
+            "µ_eff/µ (relative viscosity, –)",
+            format!("ours: shear-app's default scene (sheared box), φ = {:.1} %, equal total strain{dt_note}", 100.0 * phi),
+            vec![
+                "paper Fig. 12 (10 cells, φ ≈ 33 %): µ_eff falls with the shear rate, with a large drop between 0.5 and 3 1/s; the figure prints no values, so no paper curve is drawn".to_string(),
+                "paper Table 2 (those 10 cells at 0.5 1/s, 88,200 nodes): µ_eff = 0.124 poise = 12.4 µ, far above this scale and not comparable at this φ".to_string(),
+            ],
+            None,
+        ),
+        Kind::Stiffness => (
+            "µ_eff/µ against cell stiffness at 2.5 1/s (paper Fig. 17)",
+            "shear modulus relative to normal cells, G/G_normal (–)",
+            "µ_eff/µ (relative viscosity, –)",
+            format!("ours: shear-app's default scene (sheared box), φ = {:.1} %{dt_note}", 100.0 * phi),
+            vec![
+                "paper Fig. 17 (7 cells at 2.5 1/s): µ_eff rises with the stiffness, close to exponentially; no printed values, so no paper curve is drawn".to_string(),
+                format!(
+                    "for scale, paper eq. 21 (Einstein, dilute rigid spheres): 1 + 2.5φ = {:.3} at this φ, below this scale",
+                    1.0 + 2.5 * phi
+                ),
+            ],
+            None,
+        ),
+        Kind::Diameter => (
+            "relative apparent viscosity against tube diameter (paper Fig. 21)",
+            "tube diameter D (µm)",
+            "µ_rel = µ_app/µ_app(plasma) (–)",
+            format!("ours: tube-app's default cells in every tube, haematocrit φ beside each point{dt_note}"),
+            vec![
+                "paper Fig. 21 (3–24 cells at about 20 % haematocrit, D = 11–30 µm): µ_rel rises with D; no printed values, so no paper curve is drawn".to_string(),
+            ],
+            Some(("plasma alone (Hagen–Poiseuille, eqs. 22–23): µ_rel = 1", 1.0)),
+        ),
+    };
+    ours.label = label;
+    let mut series = vec![ours];
+    if let (Some((text, y)), Some(a), Some(b)) = (reference, xy.first(), xy.last()) {
+        series.push(plot::Series::new(text, &[(a.0, y), (b.0, y)], plot::Style::Dashed));
+    }
+    plot::Figure {
+        title: title.into(),
+        caption,
+        x_label: x_label.into(),
+        y_label: y_label.into(),
+        series,
+        notes,
+    }
 }

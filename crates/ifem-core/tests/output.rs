@@ -105,12 +105,12 @@ fn a_run_leaves_frames_equal_to_its_state_and_a_checkpoint_that_restores_it() {
     // the cells frame: one surface per cell, ids, the displacement from the placed shape
     let cells = read(&dir.join("fields/cells_000006.vtu"));
     assert_eq!(cells, cells_grid(&run.sim).unwrap().unwrap());
-    let model = &run.sim.cells().unwrap().model;
+    let model = &run.sim.cells.as_ref().unwrap().model;
     assert_eq!(cells.points.len(), 2 * model.n_surface());
     assert_eq!(cells.offsets.len(), 2 * model.membrane.surface.triangles.len());
     let Values::I32(ids) = &cells.point_array("cell_id").unwrap().values else { panic!("ids") };
     assert_eq!(ids.iter().filter(|&&i| i == 1).count(), model.n_surface());
-    let x = &run.sim.cells().unwrap().positions[0];
+    let x = &run.sim.cells.as_ref().unwrap().positions[0];
     let s = model.surface_positions(x);
     let d = f64s(cells.point_array("displacement").unwrap());
     let s0 = &run.sim.initial_surfaces()[0][0];
@@ -231,5 +231,67 @@ fn plots_refuse_empty_series() {
     let e = plot::line_plot(&dir.join("x.png"), "t", "x", "y", &[(0.0, f64::NAN)]).unwrap_err().to_string();
     assert!(e.contains("no finite points"), "{e}");
     assert!(!dir.join("x.png").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn tick_labels_are_plain_numbers() {
+    // the spacing sets the decimals: 0.5 → one, 0.0005 → four; no `9.5000e0`
+    assert_eq!(plot::tick_label(9.5, 8.0, 10.0), "9.5");
+    assert_eq!(plot::tick_label(10.0, 8.0, 10.0), "10.0");
+    assert_eq!(plot::tick_label(0.0012, 0.0, 0.002), "0.0012");
+    assert_eq!(plot::tick_label(0.0, 0.0, 0.002), "0.0000");
+    assert_eq!(plot::tick_label(1.6, 1.59, 1.62), "1.600");
+    assert_eq!(plot::tick_label(20.0, 0.0, 100.0), "20");
+    assert_eq!(plot::tick_label(-2.5, -5.0, 5.0), "-2.5");
+    // a value between the ticks keeps the digits it needs, a hair below zero prints 0
+    assert_eq!(plot::tick_label(1.6133, 1.59, 1.62), "1.6133");
+    assert_eq!(plot::tick_label(-1e-18, -1.0, 1.0), "0.0");
+    // only very large or very fine axes fall back to one exponent for the whole axis
+    assert_eq!(plot::tick_label(1.5e6, 0.0, 2e6), "1.5e6");
+    assert_eq!(plot::tick_label(1.2e-6, 1.0e-6, 1.4e-6), "1.2e-6");
+    for (lo, hi) in [(0.0, 1.0), (0.125, 24.0), (1.05, 1.17), (0.0, 0.2), (2.0, 10.0)] {
+        let f = plot::TickFormat::for_range(lo, hi);
+        for k in 0..=10 {
+            let v = lo + (hi - lo) * k as f64 / 10.0;
+            assert!(!f.label(v).contains('e'), "{lo}..{hi}: {}", f.label(v));
+        }
+    }
+}
+
+#[test]
+fn figures_draw_references_bars_and_notes() {
+    let dir = tmp("figure");
+    std::fs::create_dir_all(&dir).unwrap();
+    let fig = plot::Figure {
+        title: "µ_eff/µ against shear rate".into(),
+        caption: "parameter set: coarse-grained aggregation".into(),
+        x_label: "shear rate (1/s)".into(),
+        y_label: "µ_eff/µ (–)".into(),
+        series: vec![
+            plot::Series::new("ours", &[(0.5, 1.61), (1.0, 1.614), (3.0, 1.608)], plot::Style::Line)
+                .with_errors(vec![0.003, 0.003, 0.0026])
+                .with_point_labels(vec!["dt 0.05 s".into(), "dt 0.05 s".into(), "dt 0.02 s".into()]),
+            plot::Series::new("reference", &[(0.5, 1.6), (3.0, 1.6)], plot::Style::Dashed),
+            plot::Series::new("point", &[(0.0, 1.605)], plot::Style::Markers),
+        ],
+        notes: vec!["a note long enough to wrap onto a second line under the legend, ".repeat(3)],
+    };
+    let path = dir.join("fig.png");
+    plot::figure(&path, &fig).unwrap();
+    let bytes = std::fs::read(&path).unwrap();
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+    let w = u32::from_be_bytes(bytes[16..20].try_into().unwrap());
+    let h = u32::from_be_bytes(bytes[20..24].try_into().unwrap());
+    // the legend and the notes grow the plot downwards
+    assert_eq!(w, plot::SIZE.0);
+    assert!(h > plot::SIZE.1, "{h}");
+    // a figure with nothing finite is refused like a line plot
+    let empty =
+        plot::Figure { series: vec![plot::Series::new("x", &[(f64::NAN, 1.0)], plot::Style::Line)], ..fig };
+    assert!(
+        plot::figure(&dir.join("empty.png"), &empty).unwrap_err().to_string().contains("no finite points")
+    );
+    assert!(!dir.join("empty.png").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
