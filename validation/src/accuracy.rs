@@ -49,7 +49,7 @@ fn scene(knob: Knob) -> Result<Scene> {
     s.time.end_s = 0.2;
     s.time.average_from_s = 0.0;
     match knob {
-        Knob::Mesh(e) => s.domain.elements = e,
+        Knob::Mesh(e) => s.domain_mut().expect("the default shear scene is a box").elements = e,
         Knob::Dt(dt) => s.time.dt_s = dt,
         Knob::Particles(n) => s.cells.nodes = n,
     }

@@ -99,7 +99,7 @@ pub fn cases(args: &Options) -> Result<Vec<Case>> {
             for d in args.values.clone().unwrap_or_else(|| vec![20.0, 25.0, 30.0]) {
                 anyhow::ensure!(d > 0.0 && d.is_finite(), "--values: diameters must be positive, got {d}");
                 let mut s = Scene::from_toml(TUBE_SCENE)?;
-                let t = s.tube.as_mut().context("the tube scene has a [tube]")?;
+                let t = s.tube_mut().context("the tube scene has a [tube]")?;
                 t.diameter_um = d;
                 // keep the wall elements about 1.3 µm wide (the wall-clearance check needs ~2.6 of them)
                 t.core_elements = ((std::f64::consts::PI * d / (4.0 * 1.3)).round() as usize).max(4);

@@ -105,12 +105,12 @@ fn a_run_leaves_frames_equal_to_its_state_and_a_checkpoint_that_restores_it() {
     // the cells frame: one surface per cell, ids, the displacement from the placed shape
     let cells = read(&dir.join("fields/cells_000006.vtu"));
     assert_eq!(cells, cells_grid(&run.sim).unwrap().unwrap());
-    let model = &run.sim.cells.as_ref().unwrap().model;
+    let model = &run.sim.cells().unwrap().model;
     assert_eq!(cells.points.len(), 2 * model.n_surface());
     assert_eq!(cells.offsets.len(), 2 * model.membrane.surface.triangles.len());
     let Values::I32(ids) = &cells.point_array("cell_id").unwrap().values else { panic!("ids") };
     assert_eq!(ids.iter().filter(|&&i| i == 1).count(), model.n_surface());
-    let x = &run.sim.cells.as_ref().unwrap().positions[0];
+    let x = &run.sim.cells().unwrap().positions[0];
     let s = model.surface_positions(x);
     let d = f64s(cells.point_array("displacement").unwrap());
     let s0 = &run.sim.initial_surfaces()[0][0];
