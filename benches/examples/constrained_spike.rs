@@ -32,6 +32,8 @@
 //! tie points: a greedy subset spaced `s` mesh elements on the reference shape, the dropped
 //! particles' stiffness lumped on their nearest kept point (total stiffness per cell kept).
 
+#![allow(clippy::needless_range_loop)] // component loops over [f64; 3], as in ifem-core
+
 use std::cell::Cell;
 use std::time::Instant;
 
