@@ -31,6 +31,7 @@ use ifem_fluid::{
     StokesFlow,
 };
 use serde::{Deserialize, Serialize};
+use serde_json::value::RawValue;
 
 /// One validation case: reference, measured value, tolerance, verdict.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -262,6 +263,29 @@ struct Report {
 }
 
 /// Writes `report.md` and `report.json` to `out` (through temporaries).
+/// A JSON value written as stored (re-judged copies) or computed now.
+#[derive(Serialize)]
+#[serde(untagged)]
+enum Entry {
+    Stored(Box<RawValue>),
+    Value(serde_json::Value),
+}
+
+/// `report.json`, its keys in the sorted order serde_json's maps print.
+#[derive(Serialize)]
+struct JsonReport<'a> {
+    accuracy: Entry,
+    accuracy_not_measured: serde_json::Value,
+    cases: Vec<Entry>,
+    date: &'a str,
+    einstein: serde_json::Value,
+    machine: &'a str,
+    mode: &'a str,
+    rejudged: &'a Option<serde_json::Value>,
+    seconds: f64,
+    trends: serde_json::Value,
+}
+
 fn write_report(out: &Path, r: &Report) -> Result<()> {
     let mut md = String::new();
     writeln!(md, "# Validation report\n")?;
@@ -321,45 +345,40 @@ fn write_report(out: &Path, r: &Report) -> Result<()> {
         md.push_str(&accuracy::markdown(acc)?);
         md.push_str(HONESTY);
     }
-    // copied cases and rows go back as stored: placeholders now, their text after printing
-    let placeholder = |k: usize| format!("@@stored-{k}@@");
-    let (cases, rows, stored_text) = match &r.raw {
+    // copied cases and rows go back byte for byte as stored (raw JSON); everything else as values
+    // (sorted keys, as serde_json's maps print them)
+    let value = |v: serde_json::Result<serde_json::Value>| v.map(Entry::Value);
+    let (cases, accuracy) = match &r.raw {
         Some((raw_cases, raw_rows)) => {
-            let mut stored_text = vec![(placeholder(0), raw_rows.clone())];
-            let mut cases = Vec::new();
-            for (c, raw) in r.cases.iter().zip(raw_cases) {
-                match raw {
-                    Some(t) => {
-                        stored_text.push((placeholder(stored_text.len()), t.clone()));
-                        cases.push(serde_json::Value::from(stored_text[stored_text.len() - 1].0.clone()));
-                    }
-                    None => cases.push(serde_json::to_value(c)?),
-                }
-            }
-            (serde_json::Value::from(cases), serde_json::Value::from(placeholder(0)), stored_text)
+            let cases = r
+                .cases
+                .iter()
+                .zip(raw_cases)
+                .map(|(c, stored)| match stored {
+                    Some(t) => RawValue::from_string(t.clone()).map(Entry::Stored),
+                    None => value(serde_json::to_value(c)),
+                })
+                .collect::<serde_json::Result<Vec<_>>>()?;
+            (cases, Entry::Stored(RawValue::from_string(raw_rows.clone())?))
         }
         None => (
-            serde_json::to_value(&r.cases)?,
-            serde_json::to_value(r.accuracy.as_ref().map_or(Vec::new(), |a| a.rows.clone()))?,
-            Vec::new(),
+            r.cases.iter().map(|c| value(serde_json::to_value(c))).collect::<serde_json::Result<Vec<_>>>()?,
+            value(serde_json::to_value(r.accuracy.as_ref().map_or(Vec::new(), |a| a.rows.clone())))?,
         ),
     };
-    let json = serde_json::json!({
-        "cases": cases,
-        "accuracy": rows,
-        "accuracy_not_measured": r.accuracy.as_ref().map(|a| a.not_measured.clone()),
-        "einstein": r.einstein,
-        "trends": r.trends,
-        "mode": mode,
-        "seconds": r.seconds,
-        "date": r.date,
-        "machine": r.machine,
-        "rejudged": r.rejudged,
-    });
-    let mut json_text = serde_json::to_string_pretty(&json)?;
-    for (key, text) in &stored_text {
-        json_text = json_text.replacen(&format!("\"{key}\""), text, 1);
-    }
+    let json = JsonReport {
+        accuracy,
+        accuracy_not_measured: serde_json::to_value(r.accuracy.as_ref().map(|a| a.not_measured.clone()))?,
+        cases,
+        date: &r.date,
+        einstein: serde_json::to_value(&r.einstein)?,
+        machine: &r.machine,
+        mode,
+        rejudged: &r.rejudged,
+        seconds: r.seconds,
+        trends: serde_json::to_value(&r.trends)?,
+    };
+    let json_text = serde_json::to_string_pretty(&json)?;
     // write both files through temporaries so a crash never leaves a half report
     for (name, text) in [("report.md", md), ("report.json", json_text)] {
         let tmp = out.join(format!(".{name}.tmp"));
