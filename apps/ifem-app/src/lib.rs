@@ -264,6 +264,16 @@ fn execute(
     for r in &run.effects.reasons {
         progress.log(r);
     }
+    if let Some(c) = run.sim.constraint() {
+        progress.log(format!(
+            "rigid cells: {} markers per cell, at least {} element extents ({:.3} × {:.3} × {:.3} µm) apart; fluid operator factored once",
+            c.markers.len(),
+            c.spacing.0,
+            c.spacing.1.x,
+            c.spacing.1.y,
+            c.spacing.1.z
+        ));
+    }
     if let Some(i) = &run.interaction {
         progress.log(format!("interaction: {i}"));
     }
@@ -279,6 +289,10 @@ fn execute(
         let (time, mu, ead) = (r.time, r.viscosity, r.adhesion_energy);
         let drift = r.relative_volumes.iter().map(|v| (v - 1.0).abs()).fold(0.0, f64::max);
         let radial = r.radial_distance.map(|d| format!("  r̄ = {d:.3} µm")).unwrap_or_default();
+        let solve = r
+            .constraint
+            .map(|c| format!("  constraint: {} its, {} Stokes solves", c.iterations, c.stokes_solves))
+            .unwrap_or_default();
         let k = run.sim.steps;
         progress
             .bar
@@ -287,7 +301,7 @@ fn execute(
         if progress.bar.is_hidden() && (k % every == 0 || k == total) {
             let per = run.elapsed() / (k - first) as f64;
             progress.log(format!(
-                "step {k}/{total}  t = {time:.4} s  {symbol} = {mu:.4e} Pa·s  E_ad = {ead:.3e} aJ{radial}  max |ΔV/V| = {drift:.1e}  {per:.2} s/step  ETA {:.0} s",
+                "step {k}/{total}  t = {time:.4} s  {symbol} = {mu:.4e} Pa·s  E_ad = {ead:.3e} aJ{radial}  max |ΔV/V| = {drift:.1e}{solve}  {per:.2} s/step  ETA {:.0} s",
                 per * (total - k) as f64
             ));
         }

@@ -49,6 +49,7 @@ pub struct Tether {
 }
 
 /// Cells of a run and their physics.
+#[derive(Clone)]
 pub struct CellSet {
     /// Shared reference cell.
     pub model: Arc<CellModel>,
@@ -270,6 +271,77 @@ impl CellSet {
             })
             .collect()
     }
+
+    /// The stiffness of the net forces and torques on rigid cells against their rigid motions,
+    /// `J = −∂(F, T)/∂(x, θ)` (6 × 6 per pair, row-major over `6 len × 6 len`):
+    /// `J_cd = K_cᵀ K_s K_d` (`K_d` maps cell d's `(V, Ω)` about its centre to its particles,
+    /// `K_s = −∂F/∂x` of the aggregation and the tethers) plus, on a cell's own rotations, the
+    /// turn of the arms under the present particle forces `f`: `−Σ_p (e_b × r_p) × f_p`. The
+    /// elastic forces do no work on rigid motions and are left out of `K_s`.
+    pub fn rigid_stiffness(
+        &self,
+        agg: Option<&SurfaceInteraction<Morse>>,
+        f: &[[f64; 3]],
+    ) -> Result<Vec<f64>, CoreError> {
+        let aggregation = match agg {
+            Some(agg) => {
+                let (points, areas, ids) = self.surface_arrays()?;
+                Some(agg.jacobian(&Surface::new(&points, &areas, &ids))?)
+            }
+            None => None,
+        };
+        let k = SolidStiffness { tangents: Vec::new(), aggregation };
+        let (n, nc) = (self.model.n_nodes(), self.len());
+        let centres: Vec<Point3<f64>> = self.positions.iter().map(|x| self.model.center(x)).collect();
+        let arm = |c: usize, p: usize| self.positions[c][p] - centres[c];
+        let mut j = vec![0.0; 36 * nc * nc];
+        for d in 0..nc {
+            for mode in 0..6 {
+                let mut s = vec![[0.0; 3]; n * nc];
+                for p in 0..n {
+                    let v = rigid_mode(mode, &arm(d, p));
+                    s[d * n + p] = [v.x, v.y, v.z];
+                }
+                let ks = self.apply_stiffness(&k, &s)?;
+                for c in 0..nc {
+                    for row in 0..6 {
+                        let sum: f64 = (0..n)
+                            .map(|p| rigid_mode(row, &arm(c, p)).dot(&Vector3::from(ks[c * n + p])))
+                            .sum();
+                        j[(6 * c + row) * 6 * nc + 6 * d + mode] = sum;
+                    }
+                }
+            }
+            for b in 0..3 {
+                let turned: Vector3<f64> =
+                    (0..n).map(|p| rigid_mode(3 + b, &arm(d, p)).cross(&Vector3::from(f[d * n + p]))).sum();
+                for a in 0..3 {
+                    j[(6 * d + 3 + a) * 6 * nc + 6 * d + 3 + b] -= turned[a];
+                }
+            }
+        }
+        Ok(j)
+    }
+
+    /// Moves every cell rigidly with its `(V, Ω)` (µm/s, 1/s) over `h`: the centre by `h V`, the
+    /// particles about it by the exact rotation of `|Ω| h` about `Ω` (shape and volume kept).
+    pub fn advance_rigid(&mut self, bodies: &[[f64; 6]], h: f64) {
+        for (x, u) in self.positions.iter_mut().zip(bodies) {
+            let c = self.model.center(x);
+            let v = Vector3::new(u[0], u[1], u[2]);
+            let rot = nalgebra::Rotation3::new(Vector3::new(u[3], u[4], u[5]) * h);
+            for p in x.iter_mut() {
+                *p = c + v * h + rot * (*p - c);
+            }
+        }
+    }
+}
+
+/// Velocity of rigid mode `mode` (0–2 translations, 3–5 rotations about the axes) at arm `r`.
+fn rigid_mode(mode: usize, r: &Vector3<f64>) -> Vector3<f64> {
+    let mut e = Vector3::zeros();
+    e[mode % 3] = 1.0;
+    if mode < 3 { e } else { e.cross(r) }
 }
 
 /// Moves a cell's particles with velocities `v` over `h` (eq. 18 integrated in time) and returns

@@ -34,6 +34,9 @@ pub enum Implicit {
         /// stable for α ≥ 1.
         row_sums: Vec<f64>,
     },
+    /// Rigid cells held by the no-slip constraint at their markers ([`super::constraint`]):
+    /// `B = A`, prepared once.
+    RigidCells,
     /// κ_e = α Δt G ψ_e on the elements the particles' supports touch (with the tethers' drag).
     ElementViscosity {
         /// Shear modulus G of the cells (Pa); `None`: passive cells, only the tethers' drag.
@@ -53,6 +56,7 @@ impl Implicit {
         mesh: &Mesh,
     ) -> Result<Self, CoreError> {
         let tied = match options.form {
+            StiffeningForm::RigidCells => return Ok(Implicit::RigidCells),
             StiffeningForm::Auto => direct && cells.elasticity,
             StiffeningForm::RigidTie if !direct => {
                 return Err(CoreError::invalid(
@@ -141,7 +145,7 @@ pub fn set_terms(
 ) -> Result<bool, CoreError> {
     let drag = tether_drag(cells, t, ah);
     match implicit {
-        Implicit::None => return Ok(false),
+        Implicit::None | Implicit::RigidCells => return Ok(false),
         Implicit::RigidTie { row_sums } => {
             flow.set_added_terms_tied(&drag, &rigid_tie(cells, t, ah, row_sums))?;
         }

@@ -59,9 +59,11 @@ use ifem_fluid::{FlowField, FluidParams, SolverOptions, StokesFlow};
 
 use crate::CoreError;
 use crate::cells::{CellSet, CellSpec, check_cells_fit};
-use crate::transfer::{FluidCloud, SUPPORT_FACTOR, Transfer};
+use crate::transfer::{FluidCloud, SUPPORT_FACTOR, Transfer, node_extents};
+use constraint::{ConstraintStats, RigidConstraint, select_markers};
 
 pub mod admission;
+pub mod constraint;
 pub mod implicit;
 pub mod options;
 pub mod record;
@@ -119,6 +121,9 @@ struct Immersed {
     explicit_substeps: Option<usize>,
     /// Kernel support kept from a tube's inlet and outlet (µm).
     margin: f64,
+    /// Rigid cells: their constrained coupling, and what its last solve did.
+    constraint: Option<RigidConstraint>,
+    last_constraint: Option<ConstraintStats>,
 }
 
 /// A simulation with cells, split into the parts a coupled step works on.
@@ -205,6 +210,25 @@ impl Simulation {
             }
             None => None,
         };
+        let constraint = match implicit {
+            Implicit::RigidCells => {
+                crate::positive("time.marker_spacing", options.marker_spacing, "element extents")?;
+                let x0 = &cells.positions[0];
+                let h = extents_near(&disc.mesh, model.center(x0), model.membrane.params.shape.radius);
+                let markers = select_markers(x0, model.n_surface(), h, options.marker_spacing);
+                let spacing = (options.marker_spacing, h);
+                let free = sim.flow.solve(None)?;
+                sim.counters.fluid_solves += 1;
+                Some(RigidConstraint::new(
+                    cells.len(),
+                    markers,
+                    spacing,
+                    free.velocity,
+                    options.constraint_tol,
+                )?)
+            }
+            _ => None,
+        };
         sim.immersed = Some(Immersed {
             initial_volumes: cells.positions.iter().map(|x| model.enclosed_volume(x)).collect(),
             initial_surfaces: cells.positions.iter().map(|x| model.surface_positions(x)).collect(),
@@ -218,8 +242,15 @@ impl Simulation {
             last_lambda: None,
             explicit_substeps: None,
             margin,
+            constraint,
+            last_constraint: None,
         });
         Ok(sim)
+    }
+
+    /// Rigid cells: their constrained coupling (markers, spacing; `None` otherwise).
+    pub fn constraint(&self) -> Option<&RigidConstraint> {
+        self.immersed.as_ref().and_then(|im| im.constraint.as_ref())
     }
 
     /// The cells (`None`: plasma only).
@@ -376,6 +407,24 @@ impl Coupled<'_> {
         self.breakdown.fluid += t0.elapsed().as_secs_f64();
         Ok(())
     }
+}
+
+/// The median per axis, over the mesh nodes within `radius` of `centre`, of the extents of the
+/// elements around each (µm): the grid spacing a cell there sees.
+fn extents_near(mesh: &ifem_fluid::Mesh, centre: Point3<f64>, radius: f64) -> nalgebra::Vector3<f64> {
+    let all = node_extents(mesh);
+    let near: Vec<_> = all
+        .iter()
+        .zip(&mesh.nodes)
+        .filter(|(_, x)| (Point3::from(**x) - centre).norm() <= radius)
+        .map(|(e, _)| *e)
+        .collect();
+    let pick = if near.is_empty() { &all } else { &near };
+    nalgebra::Vector3::from_fn(|a, _| {
+        let mut v: Vec<f64> = pick.iter().map(|e| e[a]).collect();
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    })
 }
 
 /// Nodal loads over all mesh nodes from values on the masters.

@@ -6,6 +6,9 @@ use serde::{Deserialize, Serialize};
 /// Smallest relative tolerance of the iterative fluid solver when cells stiffen the operator.
 pub const ITERATIVE_TOL_WITH_CELLS: f64 = 1e-8;
 
+/// Default marker spacing of rigid cells, in smallest element extents at the cells.
+pub const DEFAULT_MARKER_SPACING: f64 = 1.0;
+
 /// Time integration of the solid–fluid coupling.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -31,6 +34,10 @@ pub enum StiffeningForm {
     /// (transfer support + one element) moves rigidly, so the effective cell is larger by about
     /// 2.8 elements (measured: Einstein's coefficient 12–35 instead of 2.5).
     ElementViscosity,
+    /// Rigid cells: no slip at markers on each cell's outer sheet as a constraint, solved with
+    /// the cell-free operator prepared once per run ([`super::constraint`]); no implicit term,
+    /// no refactorization, the cells keep their shape.
+    RigidCells,
 }
 
 /// Options of the coupled step.
@@ -55,6 +62,10 @@ pub struct StepOptions {
     pub max_volume_drift: f64,
     /// Form of the semi-implicit stiffness.
     pub form: StiffeningForm,
+    /// Rigid cells: spacing of the markers in units of the smallest element extent at the cells.
+    pub marker_spacing: f64,
+    /// Rigid cells: relative tolerance of the constrained solve.
+    pub constraint_tol: f64,
 }
 
 impl Default for StepOptions {
@@ -69,6 +80,8 @@ impl Default for StepOptions {
             adapt_stiffening: true,
             max_volume_drift: 0.05,
             form: StiffeningForm::Auto,
+            marker_spacing: DEFAULT_MARKER_SPACING,
+            constraint_tol: 1e-9,
         }
     }
 }

@@ -20,6 +20,9 @@ pub struct Counters {
     pub neighbour_searches: usize,
     /// Stability measurements.
     pub stability_checks: usize,
+    /// Outer iterations of the rigid cells' constrained solves.
+    #[serde(default)]
+    pub constraint_iterations: usize,
 }
 
 /// Wall-clock seconds spent per part of the step (accumulated).
@@ -55,7 +58,8 @@ fieldwise_sub!(Counters {
     transfers,
     solid_evaluations,
     neighbour_searches,
-    stability_checks
+    stability_checks,
+    constraint_iterations
 });
 fieldwise_sub!(Breakdown { fluid, transfer, solid, aggregation, stability });
 
@@ -92,6 +96,9 @@ pub struct StepReport {
     pub radial_distance: Option<f64>,
     /// Tube: cell-free layer thickness (µm, [`crate::geometry::cell_free_layer`]).
     pub cell_free_layer: Option<f64>,
+    /// Rigid cells: what the constrained solve of the step did.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub constraint: Option<super::constraint::ConstraintStats>,
 }
 
 /// The fields of the last completed step, for output.

@@ -6,6 +6,7 @@
 use std::time::Instant;
 
 use super::admission::check_inside;
+use super::constraint::{RigidConstraint, Step};
 use super::{Coupled, Implicit, Integrator, Simulation, StepFields, StepReport, master_velocity, pad};
 use crate::cells::{CellSet, Forces};
 use crate::geometry::{Geometry, cell_free_layer, radial_average_distance};
@@ -28,6 +29,7 @@ impl Simulation {
         let Some(mut c) = self.coupled() else { return self.plasma_step() };
         let check_due = c.steps % c.options.stability_check_every.max(1) == 0;
         let (substeps, h) = match c.options.integrator {
+            _ if c.im.constraint.is_some() => (1, c.options.dt),
             Integrator::SemiImplicit => (1, c.options.dt),
             Integrator::Explicit => c.explicit_substeps(check_due)?,
         };
@@ -142,6 +144,7 @@ impl Simulation {
             flow_rate,
             radial_distance,
             cell_free_layer: cell_free,
+            constraint: im.and_then(|im| im.last_constraint),
         }
     }
 
@@ -167,6 +170,11 @@ impl Simulation {
 impl Coupled<'_> {
     /// One coupled update of length `h`.
     fn substep(&mut self, h: f64, check_due: bool) -> Result<Substep, CoreError> {
+        if let Some(mut rc) = self.im.constraint.take() {
+            let result = self.rigid_substep(&mut rc, h);
+            self.im.constraint = Some(rc);
+            return result;
+        }
         let t = self.transfer()?;
         let forces = self.forces()?;
         let t1 = Instant::now();
@@ -209,6 +217,69 @@ impl Coupled<'_> {
             elastic: forces.elastic_energy,
             spins,
             fields,
+        })
+    }
+
+    /// One update of rigid cells ([`super::constraint`]): forces → their net force and torque per
+    /// cell → the constrained solve with the fixed operator → the field of the markers' forces →
+    /// every cell moved rigidly.
+    fn rigid_substep(&mut self, rc: &mut RigidConstraint, h: f64) -> Result<Substep, CoreError> {
+        let t = self.transfer()?;
+        let forces = self.forces()?;
+        let im = &mut *self.im;
+        let t1 = Instant::now();
+        let stiffness = im.cells.rigid_stiffness(im.aggregation.as_ref(), &forces.particles)?;
+        self.breakdown.aggregation += t1.elapsed().as_secs_f64();
+        let t0 = Instant::now();
+        let motion = rc.solve(&Step {
+            flow: self.flow,
+            cells: &im.cells,
+            t: &t,
+            forces: &forces.particles,
+            stiffness: &stiffness,
+            h,
+        })?;
+        let loads = pad(self.flow, rc.spread(&t, &im.cells, &motion.marker_forces)?);
+        let field = self.flow.solve(Some(&loads))?;
+        self.counters.fluid_solves += motion.stats.stokes_solves + 1;
+        self.counters.constraint_iterations += motion.stats.iterations;
+        self.breakdown.fluid += t0.elapsed().as_secs_f64();
+        let (viscosity, flow_rate) = self.geometry.viscosity_observable(&self.flow.disc, &field)?;
+        let cells = &mut im.cells;
+        let n = cells.model.n_nodes();
+        let mut v = Vec::with_capacity(n * cells.len());
+        for (x, u) in cells.positions.iter().zip(&motion.bodies) {
+            let c = cells.model.center(x);
+            let (vel, w) =
+                (nalgebra::Vector3::new(u[0], u[1], u[2]), nalgebra::Vector3::new(u[3], u[4], u[5]));
+            v.extend(x.iter().map(|p| {
+                let r = vel + w.cross(&(p - c));
+                [r.x, r.y, r.z]
+            }));
+        }
+        cells.advance_rigid(&motion.bodies, h);
+        if motion.bodies.iter().flatten().any(|u| !u.is_finite()) || !viscosity.is_finite() {
+            return Err(CoreError::Diverged {
+                step: self.steps,
+                time: self.time,
+                cause: Divergence::NonFinite("rigid cell velocity or wall force"),
+                last_good: None,
+            });
+        }
+        let spins = motion.bodies.iter().map(|u| [u[3], u[4], u[5]]).collect();
+        self.im.last_constraint = Some(motion.stats);
+        Ok(Substep {
+            viscosity,
+            flow_rate,
+            adhesion: forces.adhesion_energy,
+            elastic: forces.elastic_energy,
+            spins,
+            fields: StepFields {
+                velocity: field.velocity,
+                pressure: field.pressure,
+                particle_velocity: v,
+                tractions: forces.tractions,
+            },
         })
     }
 

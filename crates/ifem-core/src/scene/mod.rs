@@ -310,6 +310,7 @@ impl Scene {
             adapt_stiffening: self.time.adapt_stiffening,
             max_volume_drift: self.time.max_volume_drift,
             form: self.time.stiffening_form,
+            marker_spacing: self.time.marker_spacing,
             ..Default::default()
         }
     }

@@ -65,8 +65,12 @@ pub struct Time {
     /// on purpose for a longer run.
     pub max_steps: usize,
     /// Form of the semi-implicit stiffness: "auto" (default: rigid tie with the direct solver),
-    /// "rigid-tie" or "element-viscosity" ([`crate::coupling::StiffeningForm`]).
+    /// "rigid-tie", "element-viscosity" or "rigid-cells" (rigid cells held by a constraint at
+    /// markers, the fluid operator prepared once; [`crate::coupling::StiffeningForm`]).
     pub stiffening_form: StiffeningForm,
+    /// Rigid cells: spacing of the markers on each cell's outer sheet, in units of the smallest
+    /// element extent at the cells (dimensionless). Default 1.
+    pub marker_spacing: f64,
 }
 
 impl Default for Time {
@@ -83,6 +87,7 @@ impl Default for Time {
             max_volume_drift: 0.05,
             max_steps: DEFAULT_MAX_STEPS,
             stiffening_form: StiffeningForm::Auto,
+            marker_spacing: crate::coupling::options::DEFAULT_MARKER_SPACING,
         }
     }
 }

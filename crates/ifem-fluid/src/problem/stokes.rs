@@ -240,6 +240,59 @@ impl StokesFlow {
         self.tied.as_ref().map(|t| t.bodies.as_slice())
     }
 
+    /// The velocity response `u = A⁻¹ b` of the plain operator with homogeneous boundary values
+    /// to `nrhs` sets of nodal loads stored back to back in `loads` (pN, one `[f64; 3]` per mesh
+    /// node each); returns the velocities the same way (µm/s, zero where prescribed). This is the
+    /// mobility product of a constrained coupling ([`crate::tie`]'s constraint form): the operator
+    /// is the one prepared at set-up, so no added term or tie may be set. Direct path: one batched
+    /// back-substitution; iterative: one FGMRES solve per right-hand side.
+    pub fn plain_response(&self, loads: &[[f64; 3]], nrhs: usize) -> Result<Vec<[f64; 3]>, FluidError> {
+        if self.tied.is_some() || self.base.is_some() {
+            return Err(FluidError::InvalidParameter {
+                field: "plain_response".into(),
+                reason: "an added term or a rigid tie is set: the prepared operator is not the plain one"
+                    .into(),
+            });
+        }
+        let (nodes, n) = (self.disc.mesh.n_nodes(), self.disc.dofs.n_free);
+        if loads.len() != nodes * nrhs {
+            return Err(FluidError::InvalidParameter {
+                field: "loads".into(),
+                reason: format!("{} nodal loads for {nrhs} × {nodes} nodes", loads.len()),
+            });
+        }
+        let mut b = vec![0.0; n * nrhs];
+        for (k, set) in loads.chunks(nodes).enumerate() {
+            let (bf, _) = self.disc.split_loads(Some(set))?;
+            b[k * n..(k + 1) * n].copy_from_slice(&bf);
+        }
+        match &self.solver {
+            LinearSolver::Direct(d) => d.solve_many_in_place(&mut b, nrhs)?,
+            iterative => {
+                for col in b.chunks_mut(n) {
+                    let mut x = vec![0.0; n];
+                    iterative.solve(&self.matrices.k_ff, col, &mut x)?;
+                    col.copy_from_slice(&x);
+                }
+            }
+        }
+        if b.iter().any(|v| !v.is_finite()) {
+            return Err(FluidError::NonFinite { what: "plain response" });
+        }
+        let dofs = &self.disc.dofs;
+        let mut out = vec![[0.0; 3]; nodes * nrhs];
+        for (k, x) in b.chunks(n).enumerate() {
+            for node in 0..nodes {
+                for c in 0..3 {
+                    if let Dof::Free(i) = dofs.dof(node, c) {
+                        out[k * nodes + node][c] = x[i];
+                    }
+                }
+            }
+        }
+        Ok(out)
+    }
+
     /// The solved operator `K_ff`.
     pub fn operator(&self) -> &CsMat<f64> {
         &self.matrices.k_ff

@@ -1,0 +1,541 @@
+//! Rigid cells whose no-slip condition is a constraint solved with the cell-free fluid operator
+//! `A` prepared once per run (issue 14; `../shared/research/coupling-and-cells.md` §1–2).
+//!
+//! Cell c moves rigidly with `U_c = (V_c, Ω_c)` about its centre. At its markers q (outer-sheet
+//! particles about one element apart, [`select_markers`]) the interpolated fluid velocity (eq. 18)
+//! equals the rigid one; the multipliers λ_q (pN) are the forces the markers put on the fluid
+//! (spread with eq. 19):
+//!
+//! ```text
+//! A u − Wᵀλ = f_walls         Stokes (eqs. 16–17), the markers' forces as loads
+//! W u − K U + δ λ = 0          no slip at the markers; δ = ε m₀ a floor on their mobility
+//! Kᵀλ = F                     each cell's net force and torque (aggregation, tethers)
+//! ```
+//!
+//! `K_q U = V + Ω × r_q`. With `u = u₀ + A⁻¹Wᵀλ` (`u₀` the cell-free flow, one solve per run):
+//!
+//! ```text
+//! [M + δ  −K] [λ]   [−W u₀]
+//! [Kᵀ      0] [U] = [  F  ]       M = W A⁻¹ Wᵀ, the markers' mobility
+//! ```
+//!
+//! solved by FGMRES, one Stokes solve with the fixed `A` per product, with the block
+//! preconditioner of the rigid-body immersed codes (Kallemov et al. 2016; IBAMR's
+//! CIBSaddlePointSolver): per cell the dense `M̃_c = W_c A⁻¹ W_cᵀ + δ` (3 solves per marker,
+//! batched; kept in the frame of the cell and rotated with it, recomputed when the outer
+//! iterations double), then the exact 6×6 body step `U = N (F − Kᵀ M̃⁻¹ r)`,
+//! `N = (Kᵀ M̃⁻¹ K)⁻¹`. The unknowns are scaled to velocities, `(m₀ λ, V, R Ω)` with `R` the
+//! markers' RMS arm, so one relative tolerance means the same in both rows. The previous step's
+//! solution is the initial guess.
+//!
+//! With `δ = 1/k` this is today's penalty tie ([`ifem_fluid::tie`]) with the markers as tie points
+//! and the cell forces put at the markers as `k K_q J⁻¹ F` (`J = Σ_q k K_qᵀK_q`): the same λ, and
+//! the body velocity shifted by the penalty's slip `J⁻¹F` (test `constrained_cells_match_the_tie`).
+
+use std::cell::{Cell, RefCell};
+
+use nalgebra::{Cholesky, DMatrix, DVector, Dyn, Matrix3, Matrix6, Point3, Rotation3, Vector3, Vector6};
+
+use ifem_fluid::StokesFlow;
+use ifem_linalg::krylov::{Fgmres, FnOperator, GmresOptions};
+
+use crate::CoreError;
+use crate::cells::CellSet;
+use crate::transfer::Transfer;
+
+/// Relative floor ε of the markers' mobility: `δ = ε m₀`.
+pub const MOBILITY_FLOOR: f64 = 1e-6;
+
+/// Columns per batched solve while a mobility block is built.
+const BATCH: usize = 32;
+
+/// Most outer iterations of one step.
+const MAX_OUTER: usize = 400;
+
+/// The markers of a cell: outer-sheet particles (sheet 0 of the membrane, indices `0..n_surface`
+/// of `x`) kept greedily in index order when at least `spacing` from every one kept, in the metric
+/// `|Δx|_h = (Σ_a (Δx_a / h_a)²)^{1/2}` of the element extents `h` (µm per axis): markers about
+/// `spacing` elements apart along every axis of an anisotropic mesh.
+pub fn select_markers(x: &[Point3<f64>], n_surface: usize, h: Vector3<f64>, spacing: f64) -> Vec<usize> {
+    let mut kept: Vec<usize> = Vec::new();
+    for i in 0..n_surface.min(x.len()) {
+        if kept.iter().all(|&j| (x[i] - x[j]).component_div(&h).norm() >= spacing) {
+            kept.push(i);
+        }
+    }
+    kept
+}
+
+/// What one step's constrained solve needs.
+#[derive(Clone, Copy)]
+pub struct Step<'a> {
+    /// The fluid, its plain operator prepared.
+    pub flow: &'a StokesFlow,
+    /// The cells at the start of the step.
+    pub cells: &'a CellSet,
+    /// The transfer at the cells' particles.
+    pub t: &'a Transfer,
+    /// Forces on every particle (pN).
+    pub forces: &'a [[f64; 3]],
+    /// The cells' rigid stiffness ([`CellSet::rigid_stiffness`]).
+    pub stiffness: &'a [f64],
+    /// Step length (s).
+    pub h: f64,
+}
+
+/// A failed attempt: its error and the Stokes solves it spent.
+struct Unconverged {
+    solves: usize,
+    error: CoreError,
+}
+
+impl From<CoreError> for Unconverged {
+    fn from(error: CoreError) -> Self {
+        Self { solves: 0, error }
+    }
+}
+
+/// One cell's factored mobility block, in the orientation it was computed at.
+#[derive(Debug, Clone)]
+struct Block {
+    rotation: Rotation3<f64>,
+    factor: Cholesky<f64, Dyn>,
+}
+
+/// What one constrained solve did.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ConstraintStats {
+    /// Outer FGMRES iterations.
+    pub iterations: usize,
+    /// Stokes solves (outer products, mobility blocks rebuilt, the final field).
+    pub stokes_solves: usize,
+    /// Relative residual of the constrained system reached.
+    pub residual: f64,
+    /// Whether the mobility blocks were (re)built this step.
+    pub rebuilt: bool,
+}
+
+/// The solution of one step: the markers' forces on the fluid and every cell's rigid velocity.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RigidMotion {
+    /// λ at every marker, cell after cell (pN).
+    pub marker_forces: Vec<[f64; 3]>,
+    /// `(V, Ω)` of every cell (µm/s, 1/s).
+    pub bodies: Vec<[f64; 6]>,
+    /// What the solve did.
+    pub stats: ConstraintStats,
+}
+
+/// The constrained coupling of rigid cells: markers, the cell-free flow, the mobility blocks and
+/// the warm start.
+#[derive(Debug)]
+pub struct RigidConstraint {
+    /// Marker particles of a cell (indices into its particles).
+    pub markers: Vec<usize>,
+    /// Their least spacing in element extents, and the extents per axis (µm) it was measured in.
+    pub spacing: (f64, Vector3<f64>),
+    /// Relative tolerance of the outer solve.
+    pub tol: f64,
+    /// Reference mobility m₀ (µm/(pN·s)): the markers' mean self-mobility when first built.
+    m0: Option<f64>,
+    /// The cell-free velocity `u₀` on the fluid masters.
+    free_flow: Vec<[f64; 3]>,
+    blocks: Vec<Option<Block>>,
+    last: Option<Vec<f64>>,
+    fresh_iterations: Option<usize>,
+}
+
+/// The per-step geometry of one cell: its markers' arms and the scaled rigid map.
+struct CellFrame {
+    rows: Vec<usize>,
+    arms: Vec<Vector3<f64>>,
+    radius: f64,
+    rotation: Rotation3<f64>,
+}
+
+impl CellFrame {
+    /// `K' U' = V + (Ω' / R) × r` at marker `q`, `U' = (V, R Ω)`.
+    fn rigid(&self, q: usize, u: &[f64]) -> Vector3<f64> {
+        let v = Vector3::new(u[0], u[1], u[2]);
+        let w = Vector3::new(u[3], u[4], u[5]) / self.radius;
+        v + w.cross(&self.arms[q])
+    }
+
+    /// `K'ᵀ s`: the net force and the torque over R of marker values `s`.
+    fn reduce(&self, s: &[f64]) -> Vector6<f64> {
+        let mut out = Vector6::zeros();
+        for (q, r) in self.arms.iter().enumerate() {
+            let f = Vector3::new(s[3 * q], s[3 * q + 1], s[3 * q + 2]);
+            let t = r.cross(&f) / self.radius;
+            for a in 0..3 {
+                out[a] += f[a];
+                out[3 + a] += t[a];
+            }
+        }
+        out
+    }
+}
+
+impl RigidConstraint {
+    /// Sets up the constraint for `n_cells` cells with `markers` ([`select_markers`] at
+    /// `spacing`: elements, extents), around the cell-free flow `free_flow` (µm/s, every mesh node: the walls'
+    /// flow without cells), to relative tolerance `tol`.
+    pub fn new(
+        n_cells: usize,
+        markers: Vec<usize>,
+        spacing: (f64, Vector3<f64>),
+        free_flow: Vec<[f64; 3]>,
+        tol: f64,
+    ) -> Result<Self, CoreError> {
+        if markers.len() < 3 {
+            return Err(CoreError::invalid(
+                "time.marker_spacing",
+                format!("{} markers per cell; a cell's rotation needs at least 3", markers.len()),
+            ));
+        }
+        Ok(Self {
+            markers,
+            spacing,
+            tol,
+            m0: None,
+            free_flow,
+            blocks: vec![None; n_cells],
+            last: None,
+            fresh_iterations: None,
+        })
+    }
+
+    /// The regularization δ = ε m₀ of the markers' mobility (µm/(pN·s)): `1/δ` is the penalty
+    /// stiffness of the equivalent tie (`None` before the first solve).
+    pub fn regularization(&self) -> Option<f64> {
+        self.m0.map(|m0| MOBILITY_FLOOR * m0)
+    }
+
+    /// Number of unknowns of the outer system.
+    fn size(&self, cells: usize) -> usize {
+        cells * (3 * self.markers.len() + 6)
+    }
+
+    fn frames(&self, cells: &CellSet) -> Vec<CellFrame> {
+        let n = cells.model.n_nodes();
+        cells
+            .positions
+            .iter()
+            .enumerate()
+            .map(|(c, x)| {
+                let centre = cells.model.center(x);
+                let arms: Vec<Vector3<f64>> = self.markers.iter().map(|&i| x[i] - centre).collect();
+                let radius = (arms.iter().map(|r| r.norm_squared()).sum::<f64>() / arms.len() as f64).sqrt();
+                CellFrame {
+                    rows: self.markers.iter().map(|&i| c * n + i).collect(),
+                    arms,
+                    radius,
+                    rotation: cells.model.rotation(x),
+                }
+            })
+            .collect()
+    }
+
+    /// Solves one step of length `h` at transfer `t` with the particle forces `forces` (pN) and
+    /// the cells' rigid stiffness `stiffness` ([`CellSet::rigid_stiffness`], `6n × 6n`): the
+    /// markers' forces on the fluid and every cell's rigid velocity. The forces are taken at the
+    /// end of the step, linearized, `F(xⁿ⁺¹) ≈ F(xⁿ) − h J U` (backward Euler on the bodies), so
+    /// the stiff aggregation does not limit the step. Kept blocks that no longer let the outer
+    /// solve converge are rebuilt once and the solve repeated.
+    pub fn solve(&mut self, step: &Step<'_>) -> Result<RigidMotion, CoreError> {
+        let fresh = self.blocks.iter().all(Option::is_none);
+        match self.try_solve(step) {
+            Err(Unconverged { solves, .. }) if !fresh => {
+                self.blocks.iter_mut().for_each(|b| *b = None);
+                let mut m = self.try_solve(step).map_err(|u| u.error)?;
+                m.stats.stokes_solves += solves;
+                Ok(m)
+            }
+            r => r.map_err(|u| u.error),
+        }
+    }
+
+    fn try_solve(&mut self, step: &Step<'_>) -> Result<RigidMotion, Unconverged> {
+        let Step { flow, cells, t, forces, stiffness, h } = *step;
+        let frames = self.frames(cells);
+        let q = self.markers.len();
+        let nc = frames.len();
+        let mut solves = 0;
+        let rebuilt = self.blocks.iter().any(Option::is_none);
+        for c in 0..nc {
+            if self.blocks[c].is_none() {
+                self.blocks[c] = Some(self.build_block(flow, t, &frames[c], &mut solves)?);
+            }
+        }
+        let m0 = self.m0.expect("set by the first block");
+        let delta = MOBILITY_FLOOR;
+        // per cell: its block's rotation into the current frame, Z = M̃⁻¹K', N = (K'ᵀZ)⁻¹
+        let mut pre = Vec::with_capacity(nc);
+        for (c, fr) in frames.iter().enumerate() {
+            let block = self.blocks[c].as_ref().expect("built");
+            let turn = fr.rotation * block.rotation.inverse();
+            let apply = move |r: &[f64]| -> Vec<f64> { rotated_solve(&block.factor, &turn, r) };
+            let mut z = Vec::with_capacity(6);
+            let mut ktz = Matrix6::zeros();
+            for j in 0..6 {
+                let mut e = [0.0; 6];
+                e[j] = 1.0;
+                let col: Vec<f64> = (0..q).flat_map(|m| fr.rigid(m, &e).as_slice().to_vec()).collect();
+                let zj = apply(&col);
+                ktz.set_column(j, &fr.reduce(&zj));
+                z.push(zj);
+            }
+            pre.push((turn, z, ktz));
+        }
+        // the bodies' scaled stiffness h m₀ D J D (D = diag(1, 1/R)) and the body step's matrix
+        // blockdiag(K'ᵀ M̃⁻¹ K') + h m₀ D J D
+        let nb = 6 * nc;
+        let scale = |i: usize| if i % 6 < 3 { 1.0 } else { 1.0 / frames[i / 6].radius };
+        let body = DMatrix::from_fn(nb, nb, |i, j| h * m0 * stiffness[i * nb + j] * scale(i) * scale(j));
+        let mut schur = body.clone();
+        for (c, (_, _, ktz)) in pre.iter().enumerate() {
+            for i in 0..6 {
+                for j in 0..6 {
+                    schur[(6 * c + i, 6 * c + j)] += ktz[(i, j)];
+                }
+            }
+        }
+        let schur = schur.lu();
+        if !schur.is_invertible() {
+            return Err(CoreError::invalid(
+                "time.marker_spacing",
+                "the markers cannot hold the cells' rigid motions",
+            )
+            .into());
+        }
+        // right-hand side: −W u₀ at the markers, m₀ K'ᵀ-scaled force and torque
+        let size = self.size(nc);
+        let lam_len = nc * 3 * q;
+        let mut b = vec![0.0; size];
+        for (c, fr) in frames.iter().enumerate() {
+            let u0 = interpolate_rows(t, &fr.rows, &self.free_flow);
+            for (m, v) in u0.iter().enumerate() {
+                for a in 0..3 {
+                    b[c * 3 * q + 3 * m + a] = -v[a];
+                }
+            }
+            let n = cells.model.n_nodes();
+            let x = &cells.positions[c];
+            let centre = cells.model.center(x);
+            let (mut f, mut torque) = (Vector3::zeros(), Vector3::zeros());
+            for (p, fp) in forces[c * n..(c + 1) * n].iter().enumerate() {
+                let fp = Vector3::from(*fp);
+                f += fp;
+                torque += (x[p] - centre).cross(&fp);
+            }
+            let base = lam_len + 6 * c;
+            for a in 0..3 {
+                b[base + a] = m0 * f[a];
+                b[base + 3 + a] = m0 * torque[a] / fr.radius;
+            }
+        }
+        let n_nodes = flow.disc.mesh.n_nodes();
+        let products = Cell::new(0usize);
+        let failure: RefCell<Option<CoreError>> = RefCell::new(None);
+        let op = FnOperator::new(size, |x: &[f64], y: &mut [f64]| {
+            products.set(products.get() + 1);
+            // fluid: M λ = W A⁻¹ Wᵀ λ, λ = x/m₀
+            let mut loads = vec![[0.0; 3]; n_nodes];
+            for (c, fr) in frames.iter().enumerate() {
+                for (m, &row) in fr.rows.iter().enumerate() {
+                    let l = &x[c * 3 * q + 3 * m..c * 3 * q + 3 * m + 3];
+                    for (j, &w) in t.w.outer_view(row).expect("row").iter() {
+                        for a in 0..3 {
+                            loads[j][a] += w * l[a] / m0;
+                        }
+                    }
+                }
+            }
+            let v = match flow.plain_response(&loads, 1) {
+                Ok(v) => v,
+                Err(e) => {
+                    failure.borrow_mut().get_or_insert(e.into());
+                    y.fill(f64::NAN);
+                    return;
+                }
+            };
+            for (c, fr) in frames.iter().enumerate() {
+                let lam = &x[c * 3 * q..(c + 1) * 3 * q];
+                let u = &x[lam_len + 6 * c..lam_len + 6 * c + 6];
+                let wv = interpolate_rows(t, &fr.rows, &v);
+                for m in 0..q {
+                    let rig = fr.rigid(m, u);
+                    for a in 0..3 {
+                        y[c * 3 * q + 3 * m + a] = wv[m][a] + delta * lam[3 * m + a] - rig[a];
+                    }
+                }
+                let red = fr.reduce(lam);
+                y[lam_len + 6 * c..lam_len + 6 * c + 6].copy_from_slice(red.as_slice());
+            }
+            let u = DVector::from_column_slice(&x[lam_len..]);
+            let ju = &body * u;
+            for (yi, v) in y[lam_len..].iter_mut().zip(ju.iter()) {
+                *yi += v;
+            }
+        });
+        let prec = |r: &[f64], z: &mut [f64]| {
+            let mut solved = Vec::with_capacity(nc);
+            let mut rhs = DVector::from_column_slice(&r[lam_len..]);
+            for (c, (fr, (turn, _, _))) in frames.iter().zip(&pre).enumerate() {
+                let block = self.blocks[c].as_ref().expect("built");
+                let sc = rotated_solve(&block.factor, turn, &r[c * 3 * q..(c + 1) * 3 * q]);
+                let red = fr.reduce(&sc);
+                for i in 0..6 {
+                    rhs[6 * c + i] -= red[i];
+                }
+                solved.push(sc);
+            }
+            let u = schur.solve(&rhs).unwrap_or_else(|| DVector::from_element(nb, f64::NAN));
+            for (c, (sc, (_, zk, _))) in solved.iter().zip(&pre).enumerate() {
+                for i in 0..3 * q {
+                    z[c * 3 * q + i] = sc[i] + (0..6).map(|j| zk[j][i] * u[6 * c + j]).sum::<f64>();
+                }
+            }
+            z[lam_len..].copy_from_slice(u.as_slice());
+        };
+        let mut x = match &self.last {
+            Some(last) if last.len() == size => last.clone(),
+            _ => vec![0.0; size],
+        };
+        let opts = GmresOptions { restart: MAX_OUTER, max_iter: MAX_OUTER, rel_tol: self.tol, abs_tol: 0.0 };
+        let result = Fgmres::new().solve(&op, &prec, &b, &mut x, &opts);
+        solves += products.get();
+        if let Some(error) = failure.into_inner() {
+            return Err(Unconverged { solves, error });
+        }
+        let report = result.map_err(|e| Unconverged {
+            solves,
+            error: CoreError::invalid(
+                "time.marker_spacing",
+                format!("the rigid cells' constrained solve: {e} (markers too dense for the fluid mesh?)"),
+            ),
+        })?;
+        let iterations = report.iterations;
+        match self.fresh_iterations {
+            Some(fresh) if rebuilt => self.fresh_iterations = Some(fresh.min(iterations)),
+            None => self.fresh_iterations = Some(iterations),
+            Some(fresh) if iterations > 2 * fresh + 4 => {
+                // the cells moved far enough on the grid that the kept blocks lost their grip:
+                // rebuild them next step
+                self.blocks.iter_mut().for_each(|b| *b = None);
+            }
+            Some(_) => {}
+        }
+        let marker_forces = x[..lam_len].chunks(3).map(|l| [l[0] / m0, l[1] / m0, l[2] / m0]).collect();
+        let bodies = frames
+            .iter()
+            .enumerate()
+            .map(|(c, fr)| {
+                let u = &x[lam_len + 6 * c..lam_len + 6 * c + 6];
+                [u[0], u[1], u[2], u[3] / fr.radius, u[4] / fr.radius, u[5] / fr.radius]
+            })
+            .collect();
+        let residual = report.final_residual / report.rhs_norm.max(f64::MIN_POSITIVE);
+        self.last = Some(x);
+        Ok(RigidMotion {
+            marker_forces,
+            bodies,
+            stats: ConstraintStats { iterations, stokes_solves: solves, residual, rebuilt },
+        })
+    }
+
+    /// The markers' loads on the fluid masters for `forces` (pN per marker, cell after cell).
+    pub fn spread(
+        &self,
+        t: &Transfer,
+        cells: &CellSet,
+        marker_forces: &[[f64; 3]],
+    ) -> Result<Vec<[f64; 3]>, CoreError> {
+        let n = cells.model.n_nodes();
+        let mut all = vec![[0.0; 3]; t.w.rows()];
+        for (c, chunk) in marker_forces.chunks(self.markers.len()).enumerate() {
+            for (&i, f) in self.markers.iter().zip(chunk) {
+                all[c * n + i] = *f;
+            }
+        }
+        t.spread(&all)
+    }
+
+    /// Builds cell `fr`'s block `M̃_c / m₀ = W_c A⁻¹ W_cᵀ / m₀ + ε` (dimensionless) and factors it.
+    fn build_block(
+        &mut self,
+        flow: &StokesFlow,
+        t: &Transfer,
+        fr: &CellFrame,
+        solves: &mut usize,
+    ) -> Result<Block, CoreError> {
+        let n_nodes = flow.disc.mesh.n_nodes();
+        let cols = 3 * fr.rows.len();
+        let mut m = DMatrix::<f64>::zeros(cols, cols);
+        for start in (0..cols).step_by(BATCH) {
+            let k = BATCH.min(cols - start);
+            let mut loads = vec![[0.0; 3]; n_nodes * k];
+            for j in 0..k {
+                let (marker, a) = ((start + j) / 3, (start + j) % 3);
+                for (node, &w) in t.w.outer_view(fr.rows[marker]).expect("row").iter() {
+                    loads[j * n_nodes + node][a] += w;
+                }
+            }
+            let v = flow.plain_response(&loads, k)?;
+            *solves += k;
+            for j in 0..k {
+                let wv = interpolate_rows(t, &fr.rows, &v[j * n_nodes..(j + 1) * n_nodes]);
+                for (marker, val) in wv.iter().enumerate() {
+                    for a in 0..3 {
+                        m[(3 * marker + a, start + j)] = val[a];
+                    }
+                }
+            }
+        }
+        let m0 = *self.m0.get_or_insert_with(|| m.diagonal().mean());
+        let mut s = (&m + m.transpose()) * (0.5 / m0);
+        for i in 0..cols {
+            s[(i, i)] += MOBILITY_FLOOR;
+        }
+        let factor = Cholesky::new(s).ok_or_else(|| {
+            CoreError::invalid(
+                "time.marker_spacing",
+                "the markers' mobility is not positive definite: markers too close for the fluid mesh",
+            )
+        })?;
+        Ok(Block { rotation: fr.rotation, factor })
+    }
+}
+
+/// `R M̃⁻¹ Rᵀ r` for a block kept at another orientation (`turn` = now ∘ then⁻¹), marker by marker.
+fn rotated_solve(factor: &Cholesky<f64, Dyn>, turn: &Rotation3<f64>, r: &[f64]) -> Vec<f64> {
+    let back: Matrix3<f64> = turn.inverse().into_inner();
+    let fwd: Matrix3<f64> = turn.into_inner();
+    let mut v = DVector::<f64>::zeros(r.len());
+    for (m, chunk) in r.chunks(3).enumerate() {
+        let w = back * Vector3::new(chunk[0], chunk[1], chunk[2]);
+        v.fixed_rows_mut::<3>(3 * m).copy_from(&w);
+    }
+    let s = factor.solve(&v);
+    let mut out = vec![0.0; r.len()];
+    for m in 0..r.len() / 3 {
+        let w = fwd * s.fixed_rows::<3>(3 * m).into_owned();
+        out[3 * m..3 * m + 3].copy_from_slice(w.as_slice());
+    }
+    out
+}
+
+/// Velocity at transfer rows `rows` from nodal values `v` (masters first).
+fn interpolate_rows(t: &Transfer, rows: &[usize], v: &[[f64; 3]]) -> Vec<[f64; 3]> {
+    rows.iter()
+        .map(|&i| {
+            let mut out = [0.0; 3];
+            for (j, &w) in t.w.outer_view(i).expect("row").iter() {
+                for a in 0..3 {
+                    out[a] += w * v[j][a];
+                }
+            }
+            out
+        })
+        .collect()
+}

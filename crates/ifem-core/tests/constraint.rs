@@ -1,0 +1,257 @@
+//! Rigid cells held by the no-slip constraint at their markers (issue 14): the constrained solve
+//! with the operator factored once gives the penalty tie's answer with the same points; the
+//! markers are spaced as asked; the bodies' aggregation stiffness is the derivative of the net
+//! force; a run keeps the cells' shape and never refactors.
+
+use std::sync::Arc;
+
+use nalgebra::{Matrix3, Matrix6, Point3, Vector3, Vector6};
+
+use ifem_core::cells::{CellModel, CellSpec, Placement};
+use ifem_core::coupling::constraint::{RigidConstraint, Step, select_markers};
+use ifem_core::coupling::{ShearBox, Simulation, StepOptions, StiffeningForm};
+use ifem_core::transfer::{FluidCloud, SUPPORT_FACTOR};
+use ifem_fluid::SolverOptions;
+use ifem_fluid::tie::{RigidTie, TiePoint};
+use ifem_rkpm::cell::{EvansFung, MembraneParams};
+use ifem_rkpm::material::{MooneyRivlin, Stiffness};
+
+fn sphere_model(radius: f64) -> Arc<CellModel> {
+    let shape = EvansFung::sphere(radius).unwrap();
+    Arc::new(CellModel::new(MembraneParams { shape, target_nodes: 500, ..Default::default() }).unwrap())
+}
+
+fn two_spheres(form: StiffeningForm, agg: Option<(ifem_aggregation::Morse, f64)>, gap: f64) -> Simulation {
+    let model = sphere_model(3.0);
+    let spec = CellSpec {
+        model,
+        material: MooneyRivlin::preset(Stiffness::Hardened),
+        placements: vec![
+            Placement::new([12.0 - 3.0 - gap / 2.0, 0.8, 0.0], [0.0, 0.0, 1.0]).unwrap(),
+            Placement::new([12.0 + 3.0 + gap / 2.0, -0.8, 0.0], [0.0, 1.0, 0.0]).unwrap(),
+        ],
+        elasticity: true,
+        buoyancy: 0.0,
+        anchors: Vec::new(),
+    };
+    let geometry = ShearBox {
+        size: [24.0, 16.0, 12.0],
+        elements: [16, 12, 8],
+        band_half_width: 0.0,
+        band_ratio: 1.0,
+        shear_rate: 2.0,
+        viscosity: 1e-3,
+    };
+    let opts = StepOptions { dt: 0.02, form, marker_spacing: 1.0, ..Default::default() };
+    Simulation::new(geometry, Some(spec), agg, opts, &SolverOptions::default()).unwrap()
+}
+
+/// `K_q = [I, −[r]×]`: `K_q (V, Ω) = V + Ω × r`.
+fn rigid_map(r: &Vector3<f64>) -> nalgebra::Matrix3x6<f64> {
+    let mut k = nalgebra::Matrix3x6::zeros();
+    k.fixed_view_mut::<3, 3>(0, 0).copy_from(&Matrix3::identity());
+    k.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-r.cross_matrix()));
+    k
+}
+
+#[test]
+fn constrained_cells_match_the_tie_with_the_same_points() {
+    let mut sim = two_spheres(StiffeningForm::RigidCells, None, 2.0);
+    let cells = sim.cells().unwrap().clone();
+    let (n, nc) = (cells.model.n_nodes(), cells.len());
+    let flow = &sim.flow;
+    let cloud = FluidCloud::new(
+        &flow.disc.mesh,
+        &flow.disc.dofs.master,
+        &sim.geometry.periodic_axes(),
+        SUPPORT_FACTOR,
+    )
+    .unwrap();
+    let t = cloud.transfer(&cells.all_positions()).unwrap();
+    let h = Vector3::new(1.5, 1.5, 1.5);
+    let markers = select_markers(&cells.positions[0], cells.model.n_surface(), h, 1.0);
+    assert!(markers.len() > 20, "{} markers", markers.len());
+    // a net force and a torque on each cell (pN), put on the particles of one side
+    let mut forces = vec![[0.0; 3]; n * nc];
+    for (c, x) in cells.positions.iter().enumerate() {
+        let centre = cells.model.center(x);
+        for p in 0..n {
+            let r = x[p] - centre;
+            let s = if c == 0 { 1.0 } else { -0.5 };
+            forces[c * n + p] = [s * 0.01 * (1.0 + r.y.signum()), 0.004 * r.z, s * 0.002];
+        }
+    }
+    let free = sim.flow.solve(None).unwrap().velocity;
+    let mut rc = RigidConstraint::new(nc, markers.clone(), (1.0, h), free, 1e-12).unwrap();
+    let stiffness = vec![0.0; 36 * nc * nc];
+    let step =
+        Step { flow: &sim.flow, cells: &cells, t: &t, forces: &forces, stiffness: &stiffness, h: 0.02 };
+    let motion = rc.solve(&step).unwrap();
+    assert!(motion.stats.residual < 1e-11, "{:?}", motion.stats);
+    let loads = {
+        let mut l = rc.spread(&t, &cells, &motion.marker_forces).unwrap();
+        l.resize(sim.flow.disc.mesh.n_nodes(), [0.0; 3]);
+        l
+    };
+    let field = sim.flow.solve(Some(&loads)).unwrap();
+    let (mu, _) = sim.geometry.viscosity_observable(&sim.flow.disc, &field).unwrap();
+
+    // the reference: the penalty tie at the markers with k = 1/δ, each cell's force and torque
+    // put at its markers as k K_q J⁻¹ (F, T), factored
+    let k = 1.0 / rc.regularization().unwrap();
+    let mut points = Vec::new();
+    let mut g = vec![[0.0; 3]; n * nc];
+    let mut slip = Vec::new();
+    for (c, x) in cells.positions.iter().enumerate() {
+        let centre = cells.model.center(x);
+        let (mut f, mut torque) = (Vector3::zeros(), Vector3::zeros());
+        for p in 0..n {
+            let fp = Vector3::from(forces[c * n + p]);
+            f += fp;
+            torque += (x[p] - centre).cross(&fp);
+        }
+        let load = Vector6::new(f.x, f.y, f.z, torque.x, torque.y, torque.z);
+        let mut j = Matrix6::zeros();
+        for &i in &markers {
+            let km = rigid_map(&(x[i] - centre));
+            j += km.transpose() * km * k;
+        }
+        let xi = j.try_inverse().unwrap() * load;
+        slip.push(xi);
+        for &i in &markers {
+            let r = x[i] - centre;
+            let gq = rigid_map(&r) * xi * k;
+            g[c * n + i] = [gq.x, gq.y, gq.z];
+            let row = t.w.outer_view(c * n + i).unwrap();
+            points.push(TiePoint {
+                body: c,
+                arm: [r.x, r.y, r.z],
+                stiffness: k,
+                weights: row.iter().map(|(j, &w)| (j, w)).collect(),
+            });
+        }
+    }
+    let mut ref_loads = t.spread(&g).unwrap();
+    ref_loads.resize(sim.flow.disc.mesh.n_nodes(), [0.0; 3]);
+    sim.flow.set_added_terms_tied(&[], &RigidTie { bodies: nc, points }).unwrap();
+    let ref_field = sim.flow.solve(Some(&ref_loads)).unwrap();
+    let (mu_ref, _) = sim.geometry.viscosity_observable(&sim.flow.disc, &ref_field).unwrap();
+    let bodies = sim.flow.tied_body_velocities().unwrap().to_vec();
+    assert!((mu / mu_ref - 1.0).abs() < 1e-6, "µ_eff {mu} vs the tie's {mu_ref}");
+    for c in 0..nc {
+        let u = Vector6::from_column_slice(&motion.bodies[c]) - slip[c];
+        let r = Vector6::from_column_slice(&bodies[6 * c..6 * c + 6]);
+        let (dv, dw) = (
+            (u.fixed_rows::<3>(0) - r.fixed_rows::<3>(0)).norm(),
+            (u.fixed_rows::<3>(3) - r.fixed_rows::<3>(3)).norm(),
+        );
+        assert!(dv < 1e-6 * r.fixed_rows::<3>(0).norm(), "cell {c}: V {u:?} vs the tie's {r:?}");
+        assert!(dw < 1e-6 * r.fixed_rows::<3>(3).norm(), "cell {c}: Ω {u:?} vs the tie's {r:?}");
+    }
+}
+
+#[test]
+fn markers_cover_the_outer_sheet_at_the_asked_spacing() {
+    let model = sphere_model(3.0);
+    let (nodes, ns) = (&model.membrane.nodes, model.n_surface());
+    let h = Vector3::new(1.0, 0.5, 1.5);
+    let metric = |a: &Point3<f64>, b: &Point3<f64>| (a - b).component_div(&h).norm();
+    for spacing in [0.8, 1.5] {
+        let m = select_markers(nodes, ns, h, spacing);
+        assert!(m.iter().all(|&i| i < ns), "a marker off the outer sheet");
+        for (a, &i) in m.iter().enumerate() {
+            for &j in &m[a + 1..] {
+                assert!(metric(&nodes[i], &nodes[j]) >= spacing, "markers {i}, {j} closer than {spacing}");
+            }
+        }
+        for i in 0..ns {
+            let d = m.iter().map(|&j| metric(&nodes[i], &nodes[j])).fold(f64::INFINITY, f64::min);
+            assert!(d < spacing, "outer particle {i} is {d} elements from every marker");
+        }
+    }
+}
+
+#[test]
+fn the_bodies_aggregation_stiffness_is_the_derivative_of_their_net_force() {
+    let morse = ifem_aggregation::InteractionRange::CoarseGrained { width_um: 1.0 }
+        .apply(&ifem_aggregation::Morse::paper())
+        .unwrap();
+    let sim = two_spheres(StiffeningForm::RigidCells, Some((morse, 1.2)), 0.6);
+    let cells = sim.cells().unwrap().clone();
+    let agg = sim.aggregation().unwrap();
+    let (n, nc) = (cells.model.n_nodes(), cells.len());
+    let particle_forces = |cs: &ifem_core::cells::CellSet| {
+        let mut f = vec![nalgebra::Vector3::zeros(); n * nc];
+        cs.add_aggregation(agg, &mut f).unwrap();
+        f
+    };
+    let f: Vec<[f64; 3]> = particle_forces(&cells).iter().map(|v| [v.x, v.y, v.z]).collect();
+    let j = cells.rigid_stiffness(Some(agg), &f).unwrap();
+    let net = |cs: &ifem_core::cells::CellSet| -> Vec<f64> {
+        let f = particle_forces(cs);
+        let mut out = Vec::new();
+        for (c, x) in cs.positions.iter().enumerate() {
+            let centre = cs.model.center(x);
+            let (mut sf, mut st) = (Vector3::zeros(), Vector3::zeros());
+            for p in 0..n {
+                sf += f[c * n + p];
+                st += (x[p] - centre).cross(&f[c * n + p]);
+            }
+            out.extend([sf.x, sf.y, sf.z, st.x, st.y, st.z]);
+        }
+        out
+    };
+    let f0 = net(&cells);
+    assert!(f0[0].abs() > 1e-3, "the spheres do not attract: {f0:?}");
+    let eps = 1e-5;
+    for d in 0..nc {
+        for mode in 0..6 {
+            let mut moved: ifem_core::cells::CellSet = cells.clone();
+            let mut u = [[0.0; 6]; 2];
+            u[d][mode] = 1.0;
+            moved.advance_rigid(&u, eps);
+            let f1 = net(&moved);
+            for row in 0..6 * nc {
+                let fd = -(f1[row] - f0[row]) / eps;
+                let an = j[row * 6 * nc + 6 * d + mode];
+                let scale = j.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+                assert!(
+                    (fd - an).abs() < 1e-3 * scale,
+                    "J[{row}][{}]: {an} vs finite difference {fd}",
+                    6 * d + mode
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn rigid_cells_keep_their_shape_and_the_operator_is_factored_once() {
+    let morse = ifem_aggregation::InteractionRange::CoarseGrained { width_um: 1.0 }
+        .apply(&ifem_aggregation::Morse::paper())
+        .unwrap();
+    let mut sim = two_spheres(StiffeningForm::RigidCells, Some((morse, 1.2)), 0.6);
+    let before = sim.cells().unwrap().positions.clone();
+    let mut last = None;
+    for _ in 0..4 {
+        last = Some(sim.step().unwrap());
+    }
+    let r = last.unwrap();
+    assert_eq!(sim.counters.factorizations, 1, "{:?}", sim.counters);
+    let stats = r.constraint.expect("the step reports its constrained solve");
+    assert!(stats.residual < 1e-8 && stats.iterations > 0, "{stats:?}");
+    assert!(r.viscosity.is_finite() && r.viscosity > 0.0);
+    let after = &sim.cells().unwrap().positions;
+    for (a, b) in before.iter().zip(after) {
+        let dist = |x: &[Point3<f64>], i: usize, j: usize| (x[i] - x[j]).norm();
+        for i in (0..a.len()).step_by(37) {
+            for j in (0..a.len()).step_by(53) {
+                assert!((dist(a, i, j) - dist(b, i, j)).abs() < 1e-9, "the cell deformed");
+            }
+        }
+        assert!((b[0] - a[0]).norm() > 1e-4, "the cell did not move");
+    }
+    for v in &r.relative_volumes {
+        assert!((v - 1.0).abs() < 1e-12, "volume {v}");
+    }
+}
