@@ -82,7 +82,7 @@ fn constrained_cells_match_the_tie_with_the_same_points() {
         }
     }
     let free = sim.flow.solve(None).unwrap().velocity;
-    let mut rc = RigidConstraint::new(nc, markers.clone(), (1.0, h), free, 1e-12).unwrap();
+    let mut rc = RigidConstraint::new(markers.clone(), (1.0, h), free, 1e-12).unwrap();
     let stiffness = vec![0.0; 36 * nc * nc];
     let step =
         Step { flow: &sim.flow, cells: &cells, t: &t, forces: &forces, stiffness: &stiffness, h: 0.02 };

@@ -95,11 +95,13 @@ impl From<CoreError> for Unconverged {
     }
 }
 
-/// One cell's factored mobility block, in the orientation it was computed at.
+/// The factored mobility block of a cell shape, in the orientation it was computed at, with the
+/// reference mobility m₀ it is scaled by.
 #[derive(Debug, Clone)]
 struct Block {
     rotation: Rotation3<f64>,
     factor: Cholesky<f64, Dyn>,
+    m0: f64,
 }
 
 /// What one constrained solve did.
@@ -111,7 +113,7 @@ pub struct ConstraintStats {
     pub stokes_solves: usize,
     /// Relative residual of the constrained system reached.
     pub residual: f64,
-    /// Whether the mobility blocks were (re)built this step.
+    /// Whether the mobility block was (re)built this step.
     pub rebuilt: bool,
 }
 
@@ -126,8 +128,8 @@ pub struct RigidMotion {
     pub stats: ConstraintStats,
 }
 
-/// The constrained coupling of rigid cells: markers, the cell-free flow, the mobility blocks and
-/// the warm start.
+/// The constrained coupling of rigid cells: markers, the cell-free flow, the mobility block of
+/// their shape and the warm start.
 #[derive(Debug)]
 pub struct RigidConstraint {
     /// Marker particles of a cell (indices into its particles).
@@ -140,7 +142,8 @@ pub struct RigidConstraint {
     m0: Option<f64>,
     /// The cell-free velocity `u₀` on the fluid masters.
     free_flow: Vec<[f64; 3]>,
-    blocks: Vec<Option<Block>>,
+    /// The shape's block, built on cell 0 and rotated into every cell.
+    block: Option<Block>,
     last: Option<Vec<f64>>,
     fresh_iterations: Option<usize>,
 }
@@ -177,11 +180,10 @@ impl CellFrame {
 }
 
 impl RigidConstraint {
-    /// Sets up the constraint for `n_cells` cells with `markers` ([`select_markers`] at
+    /// Sets up the constraint with `markers` ([`select_markers`] at
     /// `spacing`: elements, extents), around the cell-free flow `free_flow` (µm/s, every mesh node: the walls'
     /// flow without cells), to relative tolerance `tol`.
     pub fn new(
-        n_cells: usize,
         markers: Vec<usize>,
         spacing: (f64, Vector3<f64>),
         free_flow: Vec<[f64; 3]>,
@@ -199,7 +201,7 @@ impl RigidConstraint {
             tol,
             m0: None,
             free_flow,
-            blocks: vec![None; n_cells],
+            block: None,
             last: None,
             fresh_iterations: None,
         })
@@ -243,10 +245,10 @@ impl RigidConstraint {
     /// the stiff aggregation does not limit the step. Kept blocks that no longer let the outer
     /// solve converge are rebuilt once and the solve repeated.
     pub fn solve(&mut self, step: &Step<'_>) -> Result<RigidMotion, CoreError> {
-        let fresh = self.blocks.iter().all(Option::is_none);
+        let fresh = self.block.is_none();
         match self.try_solve(step) {
             Err(Unconverged { solves, .. }) if !fresh => {
-                self.blocks.iter_mut().for_each(|b| *b = None);
+                self.block = None;
                 let mut m = self.try_solve(step).map_err(|u| u.error)?;
                 m.stats.stokes_solves += solves;
                 Ok(m)
@@ -261,20 +263,19 @@ impl RigidConstraint {
         let q = self.markers.len();
         let nc = frames.len();
         let mut solves = 0;
-        let rebuilt = self.blocks.iter().any(Option::is_none);
-        for c in 0..nc {
-            if self.blocks[c].is_none() {
-                self.blocks[c] = Some(self.build_block(flow, t, &frames[c], &mut solves)?);
-            }
-        }
-        let m0 = self.m0.expect("set by the first block");
+        let rebuilt = self.block.is_none();
+        let block = match self.block.take() {
+            Some(b) => b,
+            None => self.build_block(flow, t, &frames[0], &mut solves)?,
+        };
+        let m0 = block.m0;
         let delta = MOBILITY_FLOOR;
-        // per cell: its block's rotation into the current frame, Z = M̃⁻¹K', N = (K'ᵀZ)⁻¹
+        // per cell: the block's rotation into its current frame, Z = M̃⁻¹K', K'ᵀZ
         let mut pre = Vec::with_capacity(nc);
-        for (c, fr) in frames.iter().enumerate() {
-            let block = self.blocks[c].as_ref().expect("built");
+        for fr in &frames {
             let turn = fr.rotation * block.rotation.inverse();
-            let apply = move |r: &[f64]| -> Vec<f64> { rotated_solve(&block.factor, &turn, r) };
+            let factor = &block.factor;
+            let apply = move |r: &[f64]| -> Vec<f64> { rotated_solve(factor, &turn, r) };
             let mut z = Vec::with_capacity(6);
             let mut ktz = Matrix6::zeros();
             for j in 0..6 {
@@ -382,7 +383,6 @@ impl RigidConstraint {
             let mut solved = Vec::with_capacity(nc);
             let mut rhs = DVector::from_column_slice(&r[lam_len..]);
             for (c, (fr, (turn, _, _))) in frames.iter().zip(&pre).enumerate() {
-                let block = self.blocks[c].as_ref().expect("built");
                 let sc = rotated_solve(&block.factor, turn, &r[c * 3 * q..(c + 1) * 3 * q]);
                 let red = fr.reduce(&sc);
                 for i in 0..6 {
@@ -416,16 +416,20 @@ impl RigidConstraint {
             ),
         })?;
         let iterations = report.iterations;
-        match self.fresh_iterations {
-            Some(fresh) if rebuilt => self.fresh_iterations = Some(fresh.min(iterations)),
-            None => self.fresh_iterations = Some(iterations),
-            Some(fresh) if iterations > 2 * fresh + 4 => {
-                // the cells moved far enough on the grid that the kept blocks lost their grip:
-                // rebuild them next step
-                self.blocks.iter_mut().for_each(|b| *b = None);
+        let stale = match self.fresh_iterations {
+            Some(fresh) if rebuilt => {
+                self.fresh_iterations = Some(fresh.min(iterations));
+                false
             }
-            Some(_) => {}
-        }
+            None => {
+                self.fresh_iterations = Some(iterations);
+                false
+            }
+            // the cells moved far enough on the grid that the kept block lost its grip: rebuild
+            // it next step
+            Some(fresh) => iterations > 2 * fresh + 4,
+        };
+        self.block = (!stale).then_some(block);
         let marker_forces = x[..lam_len].chunks(3).map(|l| [l[0] / m0, l[1] / m0, l[2] / m0]).collect();
         let bodies = frames
             .iter()
@@ -461,7 +465,7 @@ impl RigidConstraint {
         t.spread(&all)
     }
 
-    /// Builds cell `fr`'s block `M̃_c / m₀ = W_c A⁻¹ W_cᵀ / m₀ + ε` (dimensionless) and factors it.
+    /// Builds the block of cell `fr` `M̃_c / m₀ = W_c A⁻¹ W_cᵀ / m₀ + ε` (dimensionless) and factors it.
     fn build_block(
         &mut self,
         flow: &StokesFlow,
@@ -503,7 +507,7 @@ impl RigidConstraint {
                 "the markers' mobility is not positive definite: markers too close for the fluid mesh",
             )
         })?;
-        Ok(Block { rotation: fr.rotation, factor })
+        Ok(Block { rotation: fr.rotation, factor, m0 })
     }
 }
 

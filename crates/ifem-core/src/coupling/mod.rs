@@ -219,13 +219,7 @@ impl Simulation {
                 let spacing = (options.marker_spacing, h);
                 let free = sim.flow.solve(None)?;
                 sim.counters.fluid_solves += 1;
-                Some(RigidConstraint::new(
-                    cells.len(),
-                    markers,
-                    spacing,
-                    free.velocity,
-                    options.constraint_tol,
-                )?)
+                Some(RigidConstraint::new(markers, spacing, free.velocity, options.constraint_tol)?)
             }
             _ => None,
         };
