@@ -144,9 +144,19 @@ pub struct EinsteinRow {
 const EINSTEIN_R_UM: f64 = 3.0;
 const EINSTEIN_L_UM: f64 = 18.0;
 
+/// How Einstein's sphere is held rigid.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Holding {
+    /// The scene's default: every particle tied to the rigid motion (penalty, refactored).
+    Tie,
+    /// `stiffening_form = "rigid-cells"`: no slip at markers one element apart, the operator
+    /// factored once.
+    Markers,
+}
+
 /// One rigid sphere in the middle of a sheared periodic box: the intrinsic viscosity
 /// [µ] = (µ_eff/µ − 1)/φ on uniform meshes (one row each).
-pub fn einstein_measure(quick: bool) -> Result<Vec<EinsteinRow>> {
+pub fn einstein_measure(quick: bool, holding: Holding) -> Result<Vec<EinsteinRow>> {
     let meshes: &[usize] = if quick { &[12, 18] } else { &[12, 18, 24] };
     let (r, l) = (EINSTEIN_R_UM, EINSTEIN_L_UM);
     let mut rows = Vec::new();
@@ -155,10 +165,14 @@ pub fn einstein_measure(quick: bool) -> Result<Vec<EinsteinRow>> {
             "title = \"Einstein: one rigid sphere\"\n\
              [domain]\nsize_um = [{l}, {l}, {l}]\nelements = [{n}, {n}, {n}]\nband_ratio = 1.0\n\
              [flow]\nshear_rate_per_s = 1.0\n\
-             [time]\ndt_s = 0.01\nend_s = 0.01\n\
+             [time]\ndt_s = 0.01\nend_s = 0.01\n{form}\
              [cells]\nshape = \"sphere\"\nradius_um = {r}\nstiffness = \"hardened\"\n\
              [[cells.place]]\ncenter_um = [{}, 0.0, 0.0]\n",
-            l / 2.0
+            l / 2.0,
+            form = match holding {
+                Holding::Tie => "",
+                Holding::Markers => "stiffening_form = \"rigid-cells\"\n",
+            }
         );
         let scene = Scene::from_toml(&text)?;
         let mut run = Run::new(scene, None, &SolverOptions::default())?;
@@ -173,7 +187,7 @@ pub fn einstein_measure(quick: bool) -> Result<Vec<EinsteinRow>> {
             haematocrit: s.haematocrit,
             seconds_per_step: s.seconds_per_step,
         });
-        eprintln!("  Einstein {n}³: h = {:.3} µm, [µ] = {intrinsic:.4}", l / n as f64);
+        eprintln!("  Einstein ({holding:?}) {n}³: h = {:.3} µm, [µ] = {intrinsic:.4}", l / n as f64);
     }
     Ok(rows)
 }
@@ -195,7 +209,7 @@ pub fn einstein_fit(rows: &[EinsteinRow]) -> (f64, f64) {
 /// Einstein's case from its rows: the h → 0 limit of [µ] against 2.5 (paper eq. 21). The single
 /// sphere sees its periodic images (φ = 1.9 %) and the walls (H = 6r), which raise [µ] by a few
 /// per cent (Batchelor & Green's 2.5 + 6.2φ gives 2.62 at this φ): hence the 10 % tolerance.
-pub fn einstein_case(rows: &[EinsteinRow]) -> Case {
+pub fn einstein_case(rows: &[EinsteinRow], holding: Holding) -> Case {
     let r = EINSTEIN_R_UM;
     let (cube_root_limit, _) = einstein_fit(rows);
     let limit = cube_root_limit.powi(3);
@@ -211,15 +225,24 @@ pub fn einstein_case(rows: &[EinsteinRow]) -> Case {
         })
         .collect();
     let err = limit / 2.5 - 1.0;
+    let (name, how) = match holding {
+        Holding::Tie => {
+            ("Einstein, one rigid sphere r = 3 µm in an 18³ µm sheared box (φ = 1.94 %)", "rigid tie")
+        }
+        Holding::Markers => (
+            "Rigid cells at markers (operator factored once): Einstein's sphere r = 3 µm, 18³ µm box (φ = 1.94 %)",
+            "rigid cells held at outer-sheet markers one element apart (time.stiffening_form = rigid-cells)",
+        ),
+    };
     Case {
-        name: "Einstein, one rigid sphere r = 3 µm in an 18³ µm sheared box (φ = 1.94 %)".into(),
+        name: name.into(),
         quantity: "intrinsic viscosity [µ]₀, h → 0 (cube root linear in h)".into(),
         reference: "2.5 (eq. 21)".into(),
         measured: limit,
         tolerance: "relative 10 % (finite φ, walls)".into(),
         pass: err.abs() < 0.10 && cube_root_limit > 0.0,
         detail: format!(
-            "{}; (r_eff − r)/h = [{}]; relative difference {err:+.3}; hardened cells, rigid tie, parameter set: paper printed stiffness, no aggregation",
+            "{}; (r_eff − r)/h = [{}]; relative difference {err:+.3}; hardened cells, {how}, parameter set: paper printed stiffness, no aggregation",
             table.join("; "),
             excess.join(", ")
         ),

@@ -458,8 +458,10 @@ fn main() -> Result<()> {
     cases.push(kovasznay(40.0, quick)?);
     cases.extend(cells::rk_reproducing()?);
     cases.extend(cells::morse_fit()?);
-    let einstein = cells::einstein_measure(quick)?;
-    cases.push(cells::einstein_case(&einstein));
+    let einstein = cells::einstein_measure(quick, cells::Holding::Tie)?;
+    cases.push(cells::einstein_case(&einstein, cells::Holding::Tie));
+    let markers = cells::einstein_measure(quick, cells::Holding::Markers)?;
+    cases.push(cells::einstein_case(&markers, cells::Holding::Markers));
     cells::einstein_plot(&einstein, &out.join("einstein.png"))?;
     let (mut acc, mut data) = (None, None);
     if !quick {
