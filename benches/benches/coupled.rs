@@ -12,11 +12,19 @@
 //! refactorization of the stiffened operator and one solve. The scene's state keeps evolving
 //! from one iteration to the next (the cells move), as in a real run. The cost of a stability
 //! measurement is in `examples/coupled_breakdown.rs`.
+//!
+//! `coupled/rigid-cells/<mesh>`: the same scene with `time.stiffening_form = "rigid-cells"`
+//! (markers 1.5 element extents apart, the operator factored once at set-up; issue 14). The
+//! warm-up steps include the first, which builds the markers' mobility block; a timed step is the
+//! transfer, the forces, the bodies' aggregation stiffness, the constrained FGMRES solve (one
+//! Stokes solve per iteration, warm-started), the field of the markers' forces and the rigid
+//! motion — and, when the kept block went stale, its rebuild.
 
 use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{Criterion, SamplingMode, criterion_group, criterion_main};
+use ifem_core::coupling::StiffeningForm;
 use ifem_core::run::Run;
 use ifem_core::scene::Scene;
 use ifem_fluid::SolverOptions;
@@ -44,18 +52,28 @@ fn meshes() -> Vec<[usize; 3]> {
 }
 
 fn coupled_step(c: &mut Criterion) {
-    let mut group = c.benchmark_group("coupled/step");
+    bench_form(c, "coupled/step", None);
+    bench_form(c, "coupled/rigid-cells", Some(1.5));
+}
+
+/// One group: the tie (`None`) or rigid cells with markers `spacing` elements apart.
+fn bench_form(c: &mut Criterion, group_name: &str, rigid: Option<f64>) {
+    let mut group = c.benchmark_group(group_name);
     group.sample_size(10).measurement_time(Duration::from_secs(30)).sampling_mode(SamplingMode::Flat);
     for elements in meshes() {
         let mut scene = Scene::from_toml(DEFAULT_SCENE).expect("default scene");
         scene.domain_mut().expect("the default scene is a sheared box").elements = elements;
         scene.time.stability_check_every = 1_000_000_000;
+        if let Some(spacing) = rigid {
+            scene.time.stiffening_form = StiffeningForm::RigidCells;
+            scene.time.marker_spacing = spacing;
+        }
         let mut run = Run::new(scene, None, &SolverOptions::default()).expect("set-up");
         for _ in 0..WARM_UP_STEPS {
             run.step().expect("warm-up step");
         }
         eprintln!(
-            "coupled/step/{}x{}x{}: {} fluid nodes, {} unknowns, {} cells × {} particles",
+            "{group_name}/{}x{}x{}: {} fluid nodes, {} unknowns, {} cells × {} particles",
             elements[0],
             elements[1],
             elements[2],

@@ -239,7 +239,7 @@ fn rigid_cells_keep_their_shape_and_the_operator_is_factored_once() {
     let r = last.unwrap();
     assert_eq!(sim.counters.factorizations, 1, "{:?}", sim.counters);
     let stats = r.constraint.expect("the step reports its constrained solve");
-    assert!(stats.residual < 1e-8 && stats.iterations > 0, "{stats:?}");
+    assert!(stats.residual <= StepOptions::default().constraint_tol && stats.iterations > 0, "{stats:?}");
     assert!(r.viscosity.is_finite() && r.viscosity > 0.0);
     let after = &sim.cells().unwrap().positions;
     for (a, b) in before.iter().zip(after) {

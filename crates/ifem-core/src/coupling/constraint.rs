@@ -34,7 +34,7 @@
 
 use std::cell::{Cell, RefCell};
 
-use nalgebra::{Cholesky, DMatrix, DVector, Dyn, Matrix3, Matrix6, Point3, Rotation3, Vector3, Vector6};
+use nalgebra::{Cholesky, DMatrix, DVector, Dyn, Matrix3, Point3, Rotation3, Vector3, Vector6};
 
 use ifem_fluid::StokesFlow;
 use ifem_linalg::krylov::{Fgmres, FnOperator, GmresOptions};
@@ -48,6 +48,10 @@ pub const MOBILITY_FLOOR: f64 = 1e-6;
 
 /// Columns per batched solve while a mobility block is built.
 const BATCH: usize = 32;
+
+/// How many times cheaper a column of a batched solve is than a single solve (measured on the
+/// default scene: 11.6 against 74 ms, `benches/SPIKE-constrained-tie.md`).
+const BATCH_GAIN: usize = 6;
 
 /// Most outer iterations of one step.
 const MAX_OUTER: usize = 400;
@@ -102,7 +106,13 @@ struct Block {
     rotation: Rotation3<f64>,
     factor: Cholesky<f64, Dyn>,
     m0: f64,
+    /// Built over every cell's markers at once (their hydrodynamic coupling included), or over
+    /// cell 0's and rotated into each cell.
+    joint: bool,
 }
+
+/// Largest outer size (3 × markers × cells) for which the block is built over all cells at once.
+const JOINT_MAX: usize = 3000;
 
 /// What one constrained solve did.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -146,6 +156,8 @@ pub struct RigidConstraint {
     block: Option<Block>,
     last: Option<Vec<f64>>,
     fresh_iterations: Option<usize>,
+    /// Outer iterations beyond the fresh count since the block was built.
+    excess: usize,
 }
 
 /// The per-step geometry of one cell: its markers' arms and the scaled rigid map.
@@ -204,6 +216,7 @@ impl RigidConstraint {
             block: None,
             last: None,
             fresh_iterations: None,
+            excess: 0,
         })
     }
 
@@ -266,41 +279,58 @@ impl RigidConstraint {
         let rebuilt = self.block.is_none();
         let block = match self.block.take() {
             Some(b) => b,
-            None => self.build_block(flow, t, &frames[0], &mut solves)?,
+            None if nc * 3 * q <= JOINT_MAX => {
+                let rows: Vec<usize> = frames.iter().flat_map(|f| f.rows.iter().copied()).collect();
+                self.build_block(flow, t, &rows, frames[0].rotation, true, &mut solves)?
+            }
+            None => self.build_block(flow, t, &frames[0].rows, frames[0].rotation, false, &mut solves)?,
         };
         let m0 = block.m0;
         let delta = MOBILITY_FLOOR;
-        // per cell: the block's rotation into its current frame, Z = M̃⁻¹K', K'ᵀZ
-        let mut pre = Vec::with_capacity(nc);
-        for fr in &frames {
-            let turn = fr.rotation * block.rotation.inverse();
-            let factor = &block.factor;
-            let apply = move |r: &[f64]| -> Vec<f64> { rotated_solve(factor, &turn, r) };
-            let mut z = Vec::with_capacity(6);
-            let mut ktz = Matrix6::zeros();
+        let lam_len = nc * 3 * q;
+        // M̃⁻¹ on all markers: the joint block, or the shape's block rotated into each cell
+        let turns: Vec<Rotation3<f64>> =
+            frames.iter().map(|f| f.rotation * block.rotation.inverse()).collect();
+        let minv = |r: &[f64]| -> Vec<f64> {
+            if block.joint {
+                block.factor.solve(&DVector::from_column_slice(r)).as_slice().to_vec()
+            } else {
+                let mut out = Vec::with_capacity(r.len());
+                for (c, turn) in turns.iter().enumerate() {
+                    out.extend(rotated_solve(&block.factor, turn, &r[c * 3 * q..(c + 1) * 3 * q]));
+                }
+                out
+            }
+        };
+        let reduce_all = |s: &[f64]| -> DVector<f64> {
+            let mut out = DVector::zeros(6 * nc);
+            for (c, fr) in frames.iter().enumerate() {
+                out.rows_mut(6 * c, 6).copy_from(&fr.reduce(&s[c * 3 * q..(c + 1) * 3 * q]));
+            }
+            out
+        };
+        // Z = M̃⁻¹K' (one column per rigid mode of each cell) and the body step's matrix
+        // K'ᵀZ + h m₀ D J D (D = diag(1, 1/R): the bodies' scaled stiffness)
+        let nb = 6 * nc;
+        let mut zmat = DMatrix::<f64>::zeros(lam_len, nb);
+        let mut schur = DMatrix::<f64>::zeros(nb, nb);
+        for (c, fr) in frames.iter().enumerate() {
             for j in 0..6 {
                 let mut e = [0.0; 6];
                 e[j] = 1.0;
-                let col: Vec<f64> = (0..q).flat_map(|m| fr.rigid(m, &e).as_slice().to_vec()).collect();
-                let zj = apply(&col);
-                ktz.set_column(j, &fr.reduce(&zj));
-                z.push(zj);
+                let mut col = vec![0.0; lam_len];
+                for m in 0..q {
+                    let v = fr.rigid(m, &e);
+                    col[c * 3 * q + 3 * m..c * 3 * q + 3 * m + 3].copy_from_slice(v.as_slice());
+                }
+                let zc = minv(&col);
+                schur.set_column(6 * c + j, &reduce_all(&zc));
+                zmat.set_column(6 * c + j, &DVector::from_column_slice(&zc));
             }
-            pre.push((turn, z, ktz));
         }
-        // the bodies' scaled stiffness h m₀ D J D (D = diag(1, 1/R)) and the body step's matrix
-        // blockdiag(K'ᵀ M̃⁻¹ K') + h m₀ D J D
-        let nb = 6 * nc;
         let scale = |i: usize| if i % 6 < 3 { 1.0 } else { 1.0 / frames[i / 6].radius };
         let body = DMatrix::from_fn(nb, nb, |i, j| h * m0 * stiffness[i * nb + j] * scale(i) * scale(j));
-        let mut schur = body.clone();
-        for (c, (_, _, ktz)) in pre.iter().enumerate() {
-            for i in 0..6 {
-                for j in 0..6 {
-                    schur[(6 * c + i, 6 * c + j)] += ktz[(i, j)];
-                }
-            }
-        }
+        schur += &body;
         let schur = schur.lu();
         if !schur.is_invertible() {
             return Err(CoreError::invalid(
@@ -311,7 +341,6 @@ impl RigidConstraint {
         }
         // right-hand side: −W u₀ at the markers, m₀ K'ᵀ-scaled force and torque
         let size = self.size(nc);
-        let lam_len = nc * 3 * q;
         let mut b = vec![0.0; size];
         for (c, fr) in frames.iter().enumerate() {
             let u0 = interpolate_rows(t, &fr.rows, &self.free_flow);
@@ -380,21 +409,12 @@ impl RigidConstraint {
             }
         });
         let prec = |r: &[f64], z: &mut [f64]| {
-            let mut solved = Vec::with_capacity(nc);
-            let mut rhs = DVector::from_column_slice(&r[lam_len..]);
-            for (c, (fr, (turn, _, _))) in frames.iter().zip(&pre).enumerate() {
-                let sc = rotated_solve(&block.factor, turn, &r[c * 3 * q..(c + 1) * 3 * q]);
-                let red = fr.reduce(&sc);
-                for i in 0..6 {
-                    rhs[6 * c + i] -= red[i];
-                }
-                solved.push(sc);
-            }
+            let sol = minv(&r[..lam_len]);
+            let rhs = DVector::from_column_slice(&r[lam_len..]) - reduce_all(&sol);
             let u = schur.solve(&rhs).unwrap_or_else(|| DVector::from_element(nb, f64::NAN));
-            for (c, (sc, (_, zk, _))) in solved.iter().zip(&pre).enumerate() {
-                for i in 0..3 * q {
-                    z[c * 3 * q + i] = sc[i] + (0..6).map(|j| zk[j][i] * u[6 * c + j]).sum::<f64>();
-                }
+            let zu = &zmat * &u;
+            for i in 0..lam_len {
+                z[i] = sol[i] + zu[i];
             }
             z[lam_len..].copy_from_slice(u.as_slice());
         };
@@ -416,19 +436,16 @@ impl RigidConstraint {
             ),
         })?;
         let iterations = report.iterations;
-        let stale = match self.fresh_iterations {
-            Some(fresh) if rebuilt => {
-                self.fresh_iterations = Some(fresh.min(iterations));
-                false
-            }
-            None => {
-                self.fresh_iterations = Some(iterations);
-                false
-            }
-            // the cells moved far enough on the grid that the kept block lost its grip: rebuild
-            // it next step
-            Some(fresh) => iterations > 2 * fresh + 4,
-        };
+        // rebuild the kept block once the iterations it has cost beyond a fresh one's outweigh a
+        // rebuild (its columns, batched, at about 1/BATCH_GAIN of a single solve each)
+        let fresh = *self.fresh_iterations.get_or_insert(iterations);
+        if rebuilt {
+            self.fresh_iterations = Some(fresh.min(iterations));
+            self.excess = 0;
+        } else {
+            self.excess += iterations.saturating_sub(fresh);
+        }
+        let stale = self.excess * BATCH_GAIN > block.factor.l_dirty().nrows();
         self.block = (!stale).then_some(block);
         let marker_forces = x[..lam_len].chunks(3).map(|l| [l[0] / m0, l[1] / m0, l[2] / m0]).collect();
         let bodies = frames
@@ -465,30 +482,33 @@ impl RigidConstraint {
         t.spread(&all)
     }
 
-    /// Builds the block of cell `fr` `M̃_c / m₀ = W_c A⁻¹ W_cᵀ / m₀ + ε` (dimensionless) and factors it.
+    /// Builds the block `M̃ / m₀ = W A⁻¹ Wᵀ / m₀ + ε` (dimensionless) of the markers at transfer
+    /// rows `rows` (cell 0's at `rotation`, or all cells' when `joint`) and factors it.
     fn build_block(
         &mut self,
         flow: &StokesFlow,
         t: &Transfer,
-        fr: &CellFrame,
+        rows: &[usize],
+        rotation: Rotation3<f64>,
+        joint: bool,
         solves: &mut usize,
     ) -> Result<Block, CoreError> {
         let n_nodes = flow.disc.mesh.n_nodes();
-        let cols = 3 * fr.rows.len();
+        let cols = 3 * rows.len();
         let mut m = DMatrix::<f64>::zeros(cols, cols);
         for start in (0..cols).step_by(BATCH) {
             let k = BATCH.min(cols - start);
             let mut loads = vec![[0.0; 3]; n_nodes * k];
             for j in 0..k {
                 let (marker, a) = ((start + j) / 3, (start + j) % 3);
-                for (node, &w) in t.w.outer_view(fr.rows[marker]).expect("row").iter() {
+                for (node, &w) in t.w.outer_view(rows[marker]).expect("row").iter() {
                     loads[j * n_nodes + node][a] += w;
                 }
             }
             let v = flow.plain_response(&loads, k)?;
             *solves += k;
             for j in 0..k {
-                let wv = interpolate_rows(t, &fr.rows, &v[j * n_nodes..(j + 1) * n_nodes]);
+                let wv = interpolate_rows(t, rows, &v[j * n_nodes..(j + 1) * n_nodes]);
                 for (marker, val) in wv.iter().enumerate() {
                     for a in 0..3 {
                         m[(3 * marker + a, start + j)] = val[a];
@@ -507,7 +527,7 @@ impl RigidConstraint {
                 "the markers' mobility is not positive definite: markers too close for the fluid mesh",
             )
         })?;
-        Ok(Block { rotation: fr.rotation, factor, m0 })
+        Ok(Block { rotation, factor, m0, joint })
     }
 }
 
