@@ -13,7 +13,8 @@
 //! from one iteration to the next (the cells move), as in a real run. The cost of a stability
 //! measurement is in `examples/coupled_breakdown.rs`.
 //!
-//! `coupled/rigid-cells/<mesh>`: the same scene with `time.stiffening_form = "rigid-cells"`
+//! `coupled/rigid-cells/<mesh>` (`IFEM_BENCH_COUPLED_FORMS` picks the groups, default
+//! `tie,rigid-cells`): the same scene at dt = 1 ms with `time.stiffening_form = "rigid-cells"`
 //! (markers 1.5 element extents apart, the operator factored once at set-up; issue 14). The
 //! warm-up steps include the first, which builds the markers' mobility block; a timed step is the
 //! transfer, the forces, the bodies' aggregation stiffness, the constrained FGMRES solve (one
@@ -52,8 +53,14 @@ fn meshes() -> Vec<[usize; 3]> {
 }
 
 fn coupled_step(c: &mut Criterion) {
-    bench_form(c, "coupled/step", None);
-    bench_form(c, "coupled/rigid-cells", Some(1.5));
+    let forms = std::env::var("IFEM_BENCH_COUPLED_FORMS").unwrap_or_else(|_| "tie,rigid-cells".into());
+    for form in forms.split(',').map(str::trim).filter(|f| !f.is_empty()) {
+        match form {
+            "tie" => bench_form(c, "coupled/step", None),
+            "rigid-cells" => bench_form(c, "coupled/rigid-cells", Some(1.5)),
+            other => panic!("IFEM_BENCH_COUPLED_FORMS: tie or rigid-cells, got {other}"),
+        }
+    }
 }
 
 /// One group: the tie (`None`) or rigid cells with markers `spacing` elements apart.
@@ -67,6 +74,11 @@ fn bench_form(c: &mut Criterion, group_name: &str, rigid: Option<f64>) {
         if let Some(spacing) = rigid {
             scene.time.stiffening_form = StiffeningForm::RigidCells;
             scene.time.marker_spacing = spacing;
+            // the attraction is explicit on rigid cells: at 20 ms the rouleau collides, at 1 ms
+            // it settles into the well (measured)
+            scene.time.dt_s = 1e-3;
+            scene.time.end_s = 1.0;
+            scene.time.average_from_s = 0.0;
         }
         let mut run = Run::new(scene, None, &SolverOptions::default()).expect("set-up");
         for _ in 0..WARM_UP_STEPS {

@@ -42,7 +42,7 @@ fn two_spheres(form: StiffeningForm, agg: Option<(ifem_aggregation::Morse, f64)>
         shear_rate: 2.0,
         viscosity: 1e-3,
     };
-    let opts = StepOptions { dt: 0.02, form, marker_spacing: 1.0, ..Default::default() };
+    let opts = StepOptions { dt: 1e-3, form, marker_spacing: 1.0, ..Default::default() };
     Simulation::new(geometry, Some(spec), agg, opts, &SolverOptions::default()).unwrap()
 }
 
@@ -85,7 +85,7 @@ fn constrained_cells_match_the_tie_with_the_same_points() {
     let mut rc = RigidConstraint::new(markers.clone(), (1.0, h), free, 1e-12).unwrap();
     let stiffness = vec![0.0; 36 * nc * nc];
     let step =
-        Step { flow: &sim.flow, cells: &cells, t: &t, forces: &forces, stiffness: &stiffness, h: 0.02 };
+        Step { flow: &sim.flow, cells: &cells, t: &t, forces: &forces, stiffness: &stiffness, h: 1e-3 };
     let motion = rc.solve(&step).unwrap();
     assert!(motion.stats.residual < 1e-11, "{:?}", motion.stats);
     let loads = {

@@ -9,28 +9,30 @@
 //! ```text
 //! A u − Wᵀλ = f_walls         Stokes (eqs. 16–17), the markers' forces as loads
 //! W u − K U + δ λ = 0          no slip at the markers; δ = ε m₀ a floor on their mobility
-//! Kᵀλ = F                     each cell's net force and torque (aggregation, tethers)
+//! Kᵀλ + h J₊ U = F             each cell's net force and torque (aggregation, tethers), its
+//!                              stiffening part at the end of the step
 //! ```
 //!
 //! `K_q U = V + Ω × r_q`. With `u = u₀ + A⁻¹Wᵀλ` (`u₀` the cell-free flow, one solve per run):
 //!
 //! ```text
-//! [M + δ  −K] [λ]   [−W u₀]
-//! [Kᵀ      0] [U] = [  F  ]       M = W A⁻¹ Wᵀ, the markers' mobility
+//! [M + δ  −K  ] [λ]   [−W u₀]
+//! [Kᵀ    h J₊] [U] = [  F  ]       M = W A⁻¹ Wᵀ, the markers' mobility
 //! ```
 //!
 //! solved by FGMRES, one Stokes solve with the fixed `A` per product, with the block
 //! preconditioner of the rigid-body immersed codes (Kallemov et al. 2016; IBAMR's
 //! CIBSaddlePointSolver): per cell the dense `M̃_c = W_c A⁻¹ W_cᵀ + δ` (3 solves per marker,
-//! batched; kept in the frame of the cell and rotated with it, recomputed when the outer
-//! iterations double), then the exact 6×6 body step `U = N (F − Kᵀ M̃⁻¹ r)`,
-//! `N = (Kᵀ M̃⁻¹ K)⁻¹`. The unknowns are scaled to velocities, `(m₀ λ, V, R Ω)` with `R` the
-//! markers' RMS arm, so one relative tolerance means the same in both rows. The previous step's
-//! solution is the initial guess.
+//! batched; over all cells' markers at once while that is small, else for one cell and rotated
+//! into each; rebuilt when the iterations it costs beyond a fresh one's outweigh a rebuild), then
+//! the exact body step `U = (Kᵀ M̃⁻¹ K + h J₊)⁻¹ (F − Kᵀ M̃⁻¹ r)`. The unknowns are scaled to
+//! velocities, `(m₀ λ, V, R Ω)` with `R` the markers' RMS arm, so one relative tolerance means the
+//! same in both rows. The previous step's solution is the initial guess.
 //!
-//! With `δ = 1/k` this is today's penalty tie ([`ifem_fluid::tie`]) with the markers as tie points
-//! and the cell forces put at the markers as `k K_q J⁻¹ F` (`J = Σ_q k K_qᵀK_q`): the same λ, and
-//! the body velocity shifted by the penalty's slip `J⁻¹F` (test `constrained_cells_match_the_tie`).
+//! With `δ = 1/k` and no `J₊` this is today's penalty tie ([`ifem_fluid::tie`]) with the markers
+//! as tie points and the cell forces put at the markers as `k K_q G⁻¹ F` (`G = Σ_q k K_qᵀK_q`):
+//! the same λ, and the body velocity shifted by the penalty's slip `G⁻¹F` (test
+//! `constrained_cells_match_the_tie_with_the_same_points`).
 
 use std::cell::{Cell, RefCell};
 
@@ -253,10 +255,11 @@ impl RigidConstraint {
 
     /// Solves one step of length `h` at transfer `t` with the particle forces `forces` (pN) and
     /// the cells' rigid stiffness `stiffness` ([`CellSet::rigid_stiffness`], `6n × 6n`): the
-    /// markers' forces on the fluid and every cell's rigid velocity. The forces are taken at the
-    /// end of the step, linearized, `F(xⁿ⁺¹) ≈ F(xⁿ) − h J U` (backward Euler on the bodies), so
-    /// the stiff aggregation does not limit the step. Kept blocks that no longer let the outer
-    /// solve converge are rebuilt once and the solve repeated.
+    /// markers' forces on the fluid and every cell's rigid velocity. The stiffening part of the
+    /// forces is taken at the end of the step, linearized, `F(xⁿ⁺¹) ≈ F(xⁿ) − h J₊ U` with `J₊`
+    /// the positive part of `J` ([`stiffening_part`]): the repulsive core of the aggregation
+    /// (and the tethers) implicit, the attraction explicit. Kept blocks that no longer let the
+    /// outer solve converge are rebuilt once and the solve repeated.
     pub fn solve(&mut self, step: &Step<'_>) -> Result<RigidMotion, CoreError> {
         let fresh = self.block.is_none();
         match self.try_solve(step) {
@@ -329,7 +332,8 @@ impl RigidConstraint {
             }
         }
         let scale = |i: usize| if i % 6 < 3 { 1.0 } else { 1.0 / frames[i / 6].radius };
-        let body = DMatrix::from_fn(nb, nb, |i, j| h * m0 * stiffness[i * nb + j] * scale(i) * scale(j));
+        let scaled = DMatrix::from_fn(nb, nb, |i, j| h * m0 * stiffness[i * nb + j] * scale(i) * scale(j));
+        let body = stiffening_part(&scaled);
         schur += &body;
         let schur = schur.lu();
         if !schur.is_invertible() {
@@ -529,6 +533,18 @@ impl RigidConstraint {
         })?;
         Ok(Block { rotation, factor, m0, joint })
     }
+}
+
+/// The part of the bodies' stiffness taken implicitly: the positive semi-definite part of its
+/// symmetric part. A negative stiffness (the attraction beyond the Morse inflection point weakens
+/// as the cells part) taken implicitly with `h |J| >` the hydrodynamic resistance would turn the
+/// step's motion against the force (measured: the default rouleau flew apart in three steps); it
+/// stays explicit, as do the non-symmetric arm terms.
+fn stiffening_part(j: &DMatrix<f64>) -> DMatrix<f64> {
+    let sym = (j + j.transpose()) * 0.5;
+    let eig = sym.symmetric_eigen();
+    let clipped = DMatrix::from_diagonal(&eig.eigenvalues.map(|l| l.max(0.0)));
+    &eig.eigenvectors * clipped * eig.eigenvectors.transpose()
 }
 
 /// `R M̃⁻¹ Rᵀ r` for a block kept at another orientation (`turn` = now ∘ then⁻¹), marker by marker.
