@@ -121,7 +121,8 @@ const JOINT_MAX: usize = 3000;
 pub struct ConstraintStats {
     /// Outer FGMRES iterations.
     pub iterations: usize,
-    /// Stokes solves (outer products, mobility blocks rebuilt, the final field).
+    /// Stokes solves (outer products and, when rebuilt, the mobility block's columns; the
+    /// step adds one for the field).
     pub stokes_solves: usize,
     /// Relative residual of the constrained system reached.
     pub residual: f64,
