@@ -23,6 +23,31 @@ struct Substep {
     fields: StepFields,
 }
 
+impl Substep {
+    /// What a sub-step with fluid `field`, particle velocities `v` and `forces` measured.
+    fn new(
+        (viscosity, flow_rate): (f64, Option<f64>),
+        field: ifem_fluid::FlowField,
+        v: Vec<[f64; 3]>,
+        forces: Forces,
+        spins: Vec<[f64; 3]>,
+    ) -> Self {
+        Substep {
+            viscosity,
+            flow_rate,
+            adhesion: forces.adhesion_energy,
+            elastic: forces.elastic_energy,
+            spins,
+            fields: StepFields {
+                velocity: field.velocity,
+                pressure: field.pressure,
+                particle_velocity: v,
+                tractions: forces.tractions,
+            },
+        }
+    }
+}
+
 impl Simulation {
     /// Advances one step of Δt (explicit mode: in sub-steps).
     pub fn step(&mut self) -> Result<StepReport, CoreError> {
@@ -204,20 +229,7 @@ impl Coupled<'_> {
                 last_good: None,
             });
         }
-        let fields = StepFields {
-            velocity: field.velocity,
-            pressure: field.pressure,
-            particle_velocity: v,
-            tractions: forces.tractions,
-        };
-        Ok(Substep {
-            viscosity,
-            flow_rate,
-            adhesion: forces.adhesion_energy,
-            elastic: forces.elastic_energy,
-            spins,
-            fields,
-        })
+        Ok(Substep::new((viscosity, flow_rate), field, v, forces, spins))
     }
 
     /// One update of rigid cells ([`super::constraint`]): forces → their net force and torque per
@@ -268,19 +280,7 @@ impl Coupled<'_> {
         }
         let spins = motion.bodies.iter().map(|u| [u[3], u[4], u[5]]).collect();
         self.im.last_constraint = Some(motion.stats);
-        Ok(Substep {
-            viscosity,
-            flow_rate,
-            adhesion: forces.adhesion_energy,
-            elastic: forces.elastic_energy,
-            spins,
-            fields: StepFields {
-                velocity: field.velocity,
-                pressure: field.pressure,
-                particle_velocity: v,
-                tractions: forces.tractions,
-            },
-        })
+        Ok(Substep::new((viscosity, flow_rate), field, v, forces, spins))
     }
 
     /// The fluid velocity of `field` at the particles (eq. 18).
