@@ -255,3 +255,37 @@ fn rigid_cells_keep_their_shape_and_the_operator_is_factored_once() {
         assert!((v - 1.0).abs() < 1e-12, "volume {v}");
     }
 }
+
+#[test]
+fn a_bad_marker_spacing_is_refused_naming_the_field() {
+    let model = sphere_model(3.0);
+    let geometry = ShearBox {
+        size: [24.0, 16.0, 12.0],
+        elements: [16, 12, 8],
+        band_half_width: 0.0,
+        band_ratio: 1.0,
+        shear_rate: 2.0,
+        viscosity: 1e-3,
+    };
+    for spacing in [0.0, -1.0, f64::NAN, 100.0] {
+        let spec = CellSpec {
+            model: model.clone(),
+            material: MooneyRivlin::preset(Stiffness::Hardened),
+            placements: vec![Placement::new([12.0, 0.0, 0.0], [0.0, 0.0, 1.0]).unwrap()],
+            elasticity: true,
+            buoyancy: 0.0,
+            anchors: Vec::new(),
+        };
+        let opts = StepOptions {
+            dt: 1e-3,
+            form: StiffeningForm::RigidCells,
+            marker_spacing: spacing,
+            ..Default::default()
+        };
+        let err = Simulation::new(geometry, Some(spec), None, opts, &SolverOptions::default())
+            .err()
+            .map(|e| e.to_string());
+        let msg = err.unwrap_or_else(|| panic!("marker spacing {spacing} accepted"));
+        assert!(msg.contains("time.marker_spacing"), "{msg}");
+    }
+}
