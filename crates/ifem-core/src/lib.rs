@@ -205,6 +205,33 @@ pub enum Divergence {
         /// The factor α of the implicit stiffness.
         alpha: f64,
     },
+    /// Two rigid cells overlap after the step: the explicit attraction carried them into each
+    /// other (their approach is not slowed by an unresolved gap).
+    #[error(
+        "cells {a} and {b} overlap after the step ({points} outer-surface points of cell {a} inside cell {b}) at dt = {dt} s: the attraction between rigid cells is explicit; reduce time.dt_s (about 1 ms on a coarse mesh)"
+    )]
+    Overlap {
+        /// The cell whose surface entered the other.
+        a: usize,
+        /// The cell entered.
+        b: usize,
+        /// Outer-surface points of `a` inside `b`.
+        points: usize,
+        /// The step (s).
+        dt: f64,
+    },
+    /// A rigid cell moved more than half its radius in one step: the explicit attraction threw it.
+    #[error(
+        "cell {cell} moved {distance:.3} µm in one step of {dt} s (more than half its radius): the attraction between rigid cells is explicit and unstable at this step; reduce time.dt_s (about 1 ms on a coarse mesh)"
+    )]
+    Runaway {
+        /// The cell.
+        cell: usize,
+        /// How far its centre moved (µm).
+        distance: f64,
+        /// The step (s).
+        dt: f64,
+    },
     /// A cell's enclosed volume left its bound (`time.max_volume_drift`).
     #[error(
         "cell {cell} changed its volume by {:+.2} % (bound {} %): {}",

@@ -11,6 +11,7 @@ use ifem_core::cells::{CellModel, CellSpec, Placement};
 use ifem_core::coupling::constraint::{RigidConstraint, Step, select_markers};
 use ifem_core::coupling::{ShearBox, Simulation, StepOptions, StiffeningForm};
 use ifem_core::transfer::{FluidCloud, SUPPORT_FACTOR};
+use ifem_core::{CoreError, Divergence};
 use ifem_fluid::SolverOptions;
 use ifem_fluid::tie::{RigidTie, TiePoint};
 use ifem_rkpm::cell::{EvansFung, MembraneParams};
@@ -287,5 +288,32 @@ fn a_bad_marker_spacing_is_refused_naming_the_field() {
             .map(|e| e.to_string());
         let msg = err.unwrap_or_else(|| panic!("marker spacing {spacing} accepted"));
         assert!(msg.contains("time.marker_spacing"), "{msg}");
+    }
+}
+
+#[test]
+fn rigid_cells_thrown_by_the_explicit_attraction_stop_the_run() {
+    // two spheres 0.6 µm apart in the coarse-grained well's reach: at 20 ms the explicit
+    // attraction carries them into each other within a few steps
+    let morse = ifem_aggregation::InteractionRange::CoarseGrained { width_um: 1.0 }
+        .apply(&ifem_aggregation::Morse::paper())
+        .unwrap();
+    let mut sim = two_spheres(StiffeningForm::RigidCells, Some((morse, 1.2)), 0.6);
+    sim.options.dt = 0.02;
+    let mut outcome = None;
+    for _ in 0..6 {
+        if let Err(e) = sim.step() {
+            outcome = Some(e);
+            break;
+        }
+    }
+    match outcome {
+        Some(CoreError::Diverged { cause: Divergence::Overlap { a, b, points, dt }, .. }) => {
+            assert!(a != b && points > 0 && dt == 0.02);
+        }
+        Some(CoreError::Diverged { cause: Divergence::Runaway { distance, dt, .. }, .. }) => {
+            assert!(distance > 1.5 && dt == 0.02);
+        }
+        other => panic!("expected the overlap to stop the run, got {other:?}"),
     }
 }

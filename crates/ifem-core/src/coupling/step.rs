@@ -8,7 +8,7 @@ use std::time::Instant;
 use super::admission::check_inside;
 use super::constraint::{RigidConstraint, Step};
 use super::{Coupled, Implicit, Integrator, Simulation, StepFields, StepReport, master_velocity, pad};
-use crate::cells::{CellSet, Forces};
+use crate::cells::{CellSet, Forces, Placement};
 use crate::geometry::{Geometry, cell_free_layer, radial_average_distance};
 use crate::transfer::Transfer;
 use crate::{CoreError, Divergence};
@@ -278,6 +278,32 @@ impl Coupled<'_> {
                 last_good: None,
             });
         }
+        let radius = cells.model.membrane.params.shape.radius;
+        if let Some((cell, u)) = motion
+            .bodies
+            .iter()
+            .enumerate()
+            .find(|(_, u)| h * (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt() > 0.5 * radius)
+        {
+            return Err(CoreError::Diverged {
+                step: self.steps + 1,
+                time: self.time + h,
+                cause: Divergence::Runaway {
+                    cell,
+                    distance: h * (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt(),
+                    dt: h,
+                },
+                last_good: None,
+            });
+        }
+        if let Some((a, b, points)) = overlap(cells) {
+            return Err(CoreError::Diverged {
+                step: self.steps + 1,
+                time: self.time + h,
+                cause: Divergence::Overlap { a, b, points, dt: h },
+                last_good: None,
+            });
+        }
         let spins = motion.bodies.iter().map(|u| [u[3], u[4], u[5]]).collect();
         self.im.last_constraint = Some(motion.stats);
         Ok(Substep::new((viscosity, flow_rate), field, v, forces, spins))
@@ -326,4 +352,31 @@ impl Coupled<'_> {
             tractions,
         })
     }
+}
+
+/// The first pair of rigid cells whose shapes overlap, with the number of outer-surface points of
+/// the one inside the other (exact for rigid cells: each keeps its reference shape; pairs across
+/// a periodic face are not looked at).
+fn overlap(cells: &CellSet) -> Option<(usize, usize, usize)> {
+    let model = &cells.model;
+    let shape = &model.membrane.params.shape;
+    let reach = 2.0 * shape.radius;
+    let placed: Vec<Placement> = cells
+        .positions
+        .iter()
+        .map(|x| Placement { center: model.center(x), rotation: model.rotation(x) })
+        .collect();
+    for (a, xa) in cells.positions.iter().enumerate() {
+        let surface = model.surface_positions(xa);
+        for (b, pb) in placed.iter().enumerate() {
+            if a == b || (placed[a].center - pb.center).norm() > reach {
+                continue;
+            }
+            let points = surface.iter().filter(|p| pb.contains(shape, p)).count();
+            if points > 0 {
+                return Some((a, b, points));
+            }
+        }
+    }
+    None
 }
