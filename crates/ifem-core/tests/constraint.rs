@@ -22,6 +22,18 @@ fn sphere_model(radius: f64) -> Arc<CellModel> {
     Arc::new(CellModel::new(MembraneParams { shape, target_nodes: 500, ..Default::default() }).unwrap())
 }
 
+/// The sheared box of these tests: 24 × 16 × 12 µm, 16 × 12 × 8 elements, 2 1/s.
+fn shear_box() -> ShearBox {
+    ShearBox {
+        size: [24.0, 16.0, 12.0],
+        elements: [16, 12, 8],
+        band_half_width: 0.0,
+        band_ratio: 1.0,
+        shear_rate: 2.0,
+        viscosity: 1e-3,
+    }
+}
+
 fn two_spheres(form: StiffeningForm, agg: Option<(ifem_aggregation::Morse, f64)>, gap: f64) -> Simulation {
     let model = sphere_model(3.0);
     let spec = CellSpec {
@@ -35,14 +47,7 @@ fn two_spheres(form: StiffeningForm, agg: Option<(ifem_aggregation::Morse, f64)>
         buoyancy: 0.0,
         anchors: Vec::new(),
     };
-    let geometry = ShearBox {
-        size: [24.0, 16.0, 12.0],
-        elements: [16, 12, 8],
-        band_half_width: 0.0,
-        band_ratio: 1.0,
-        shear_rate: 2.0,
-        viscosity: 1e-3,
-    };
+    let geometry = shear_box();
     let opts = StepOptions { dt: 1e-3, form, marker_spacing: 1.0, ..Default::default() };
     Simulation::new(geometry, Some(spec), agg, opts, &SolverOptions::default()).unwrap()
 }
@@ -260,14 +265,7 @@ fn rigid_cells_keep_their_shape_and_the_operator_is_factored_once() {
 #[test]
 fn a_bad_marker_spacing_is_refused_naming_the_field() {
     let model = sphere_model(3.0);
-    let geometry = ShearBox {
-        size: [24.0, 16.0, 12.0],
-        elements: [16, 12, 8],
-        band_half_width: 0.0,
-        band_ratio: 1.0,
-        shear_rate: 2.0,
-        viscosity: 1e-3,
-    };
+    let geometry = shear_box();
     for spacing in [0.0, -1.0, f64::NAN, 100.0] {
         let spec = CellSpec {
             model: model.clone(),
