@@ -88,14 +88,24 @@ fn constrained_cells_match_the_tie_with_the_same_points() {
         }
     }
     let free = sim.flow.solve(None).unwrap().velocity;
-    let mut rc = RigidConstraint::new(markers.clone(), (1.0, h), free, 1e-12).unwrap();
+    let mut rc = RigidConstraint::new(markers.clone(), (1.0, h), free.clone(), 1e-12).unwrap();
     let stiffness = vec![0.0; 36 * nc * nc];
     let step =
         Step { flow: &sim.flow, cells: &cells, t: &t, forces: &forces, stiffness: &stiffness, h: 1e-3 };
     let motion = rc.solve(&step).unwrap();
     assert!(motion.stats.residual < 1e-11, "{:?}", motion.stats);
+    // the path of many cells: one block for the shape, rotated into each (the cells are placed
+    // with different axes), preconditions the same system to the same answer
+    let mut per_shape = RigidConstraint::new(markers.clone(), (1.0, h), free, 1e-12).unwrap();
+    per_shape.joint_max = 0;
+    let other = per_shape.solve(&step).unwrap();
+    assert!(other.stats.iterations > motion.stats.iterations, "{:?} vs {:?}", other.stats, motion.stats);
+    for (a, b) in motion.bodies.iter().zip(&other.bodies) {
+        let (a, b) = (Vector6::from_column_slice(a), Vector6::from_column_slice(b));
+        assert!((a - b).norm() < 1e-6 * a.norm(), "joint block {a:?} vs per shape {b:?}");
+    }
     let loads = {
-        let mut l = rc.spread(&t, &cells, &motion.marker_forces).unwrap();
+        let mut l = rc.spread(&t, &cells, &motion.marker_forces);
         l.resize(sim.flow.disc.mesh.n_nodes(), [0.0; 3]);
         l
     };

@@ -207,14 +207,17 @@ impl CellSet {
         } else {
             Ok(Vec::new())
         };
-        let aggregation = match agg {
-            Some(agg) => {
-                let (points, areas, ids) = self.surface_arrays()?;
-                Some(agg.jacobian(&Surface::new(&points, &areas, &ids))?)
-            }
-            None => None,
-        };
-        Ok(SolidStiffness { tangents: tangents?, aggregation })
+        Ok(SolidStiffness { tangents: tangents?, aggregation: self.aggregation_jacobian(agg)? })
+    }
+
+    /// The aggregation's Jacobian at the current outer surfaces (`None` without aggregation).
+    fn aggregation_jacobian(
+        &self,
+        agg: Option<&SurfaceInteraction<Morse>>,
+    ) -> Result<Option<ForceJacobian>, CoreError> {
+        let Some(agg) = agg else { return Ok(None) };
+        let (points, areas, ids) = self.surface_arrays()?;
+        Ok(Some(agg.jacobian(&Surface::new(&points, &areas, &ids))?))
     }
 
     /// `K s` for particle displacements `s` (cell after cell) with the stiffness `k`.
@@ -283,14 +286,7 @@ impl CellSet {
         agg: Option<&SurfaceInteraction<Morse>>,
         f: &[[f64; 3]],
     ) -> Result<Vec<f64>, CoreError> {
-        let aggregation = match agg {
-            Some(agg) => {
-                let (points, areas, ids) = self.surface_arrays()?;
-                Some(agg.jacobian(&Surface::new(&points, &areas, &ids))?)
-            }
-            None => None,
-        };
-        let k = SolidStiffness { tangents: Vec::new(), aggregation };
+        let k = SolidStiffness { tangents: Vec::new(), aggregation: self.aggregation_jacobian(agg)? };
         let (n, nc) = (self.model.n_nodes(), self.len());
         let centres: Vec<Point3<f64>> = self.positions.iter().map(|x| self.model.center(x)).collect();
         let arm = |c: usize, p: usize| self.positions[c][p] - centres[c];
@@ -321,6 +317,21 @@ impl CellSet {
             }
         }
         Ok(j)
+    }
+
+    /// The velocity `V + Ω × (x − c)` of every particle of cells moving rigidly with `(V, Ω)`
+    /// (µm/s, 1/s; cell after cell).
+    pub fn rigid_velocities(&self, bodies: &[[f64; 6]]) -> Vec<[f64; 3]> {
+        let mut v = Vec::with_capacity(self.model.n_nodes() * self.len());
+        for (x, u) in self.positions.iter().zip(bodies) {
+            let c = self.model.center(x);
+            let (vel, w) = (Vector3::new(u[0], u[1], u[2]), Vector3::new(u[3], u[4], u[5]));
+            v.extend(x.iter().map(|p| {
+                let r = vel + w.cross(&(p - c));
+                [r.x, r.y, r.z]
+            }));
+        }
+        v
     }
 
     /// Moves every cell rigidly with its `(V, Ω)` (µm/s, 1/s) over `h`: the centre by `h V`, the

@@ -38,12 +38,12 @@ use std::cell::{Cell, RefCell};
 
 use nalgebra::{Cholesky, DMatrix, DVector, Dyn, Matrix3, Point3, Rotation3, Vector3, Vector6};
 
-use ifem_fluid::StokesFlow;
+use ifem_fluid::{Mesh, StokesFlow};
 use ifem_linalg::krylov::{Fgmres, FnOperator, GmresOptions};
 
 use crate::CoreError;
 use crate::cells::CellSet;
-use crate::transfer::Transfer;
+use crate::transfer::{Transfer, node_extents};
 
 /// Relative floor ε of the markers' mobility: `δ = ε m₀`.
 pub const MOBILITY_FLOOR: f64 = 1e-6;
@@ -70,6 +70,24 @@ pub fn select_markers(x: &[Point3<f64>], n_surface: usize, h: Vector3<f64>, spac
         }
     }
     kept
+}
+
+/// The median per axis, over the mesh nodes within `radius` of `centre`, of the extents of the
+/// elements around each (µm): the grid spacing a cell there sees.
+fn extents_near(mesh: &Mesh, centre: Point3<f64>, radius: f64) -> Vector3<f64> {
+    let all = node_extents(mesh);
+    let near: Vec<_> = all
+        .iter()
+        .zip(&mesh.nodes)
+        .filter(|(_, x)| (Point3::from(**x) - centre).norm() <= radius)
+        .map(|(e, _)| *e)
+        .collect();
+    let pick = if near.is_empty() { &all } else { &near };
+    Vector3::from_fn(|a, _| {
+        let mut v: Vec<f64> = pick.iter().map(|e| e[a]).collect();
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    })
 }
 
 /// What one step's constrained solve needs.
@@ -113,8 +131,9 @@ struct Block {
     joint: bool,
 }
 
-/// Largest outer size (3 × markers × cells) for which the block is built over all cells at once.
-const JOINT_MAX: usize = 3000;
+/// Default largest outer size (3 × markers × cells) for which the block is built over all cells
+/// at once ([`RigidConstraint::joint_max`]).
+pub const JOINT_MAX: usize = 3000;
 
 /// What one constrained solve did.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -151,6 +170,9 @@ pub struct RigidConstraint {
     pub spacing: (f64, Vector3<f64>),
     /// Relative tolerance of the outer solve.
     pub tol: f64,
+    /// Largest outer size (3 × markers × cells) for which the mobility block is built over all
+    /// cells at once; above, one block per shape, rotated into each cell. Default [`JOINT_MAX`].
+    pub joint_max: usize,
     /// Reference mobility m₀ (µm/(pN·s)): the markers' mean self-mobility when first built.
     m0: Option<f64>,
     /// The cell-free velocity `u₀` on the fluid masters.
@@ -166,6 +188,7 @@ pub struct RigidConstraint {
 /// The per-step geometry of one cell: its markers' arms and the scaled rigid map.
 struct CellFrame {
     rows: Vec<usize>,
+    centre: Point3<f64>,
     arms: Vec<Vector3<f64>>,
     radius: f64,
     rotation: Rotation3<f64>,
@@ -214,6 +237,7 @@ impl RigidConstraint {
             markers,
             spacing,
             tol,
+            joint_max: JOINT_MAX,
             m0: None,
             free_flow,
             block: None,
@@ -221,6 +245,22 @@ impl RigidConstraint {
             fresh_iterations: None,
             excess: 0,
         })
+    }
+
+    /// Sets up rigid `cells` on `mesh`: markers on the outer sheet [`select_markers`] `spacing`
+    /// element extents apart, the extents measured where the first cell is, placed as it is.
+    pub fn for_cells(
+        mesh: &Mesh,
+        cells: &CellSet,
+        spacing: f64,
+        free_flow: Vec<[f64; 3]>,
+        tol: f64,
+    ) -> Result<Self, CoreError> {
+        let model = &cells.model;
+        let x0 = &cells.positions[0];
+        let h = extents_near(mesh, model.center(x0), model.membrane.params.shape.radius);
+        let markers = select_markers(x0, model.n_surface(), h, spacing);
+        Self::new(markers, (spacing, h), free_flow, tol)
     }
 
     /// The regularization δ = ε m₀ of the markers' mobility (µm/(pN·s)): `1/δ` is the penalty
@@ -246,6 +286,7 @@ impl RigidConstraint {
                 let radius = (arms.iter().map(|r| r.norm_squared()).sum::<f64>() / arms.len() as f64).sqrt();
                 CellFrame {
                     rows: self.markers.iter().map(|&i| c * n + i).collect(),
+                    centre,
                     arms,
                     radius,
                     rotation: cells.model.rotation(x),
@@ -283,14 +324,13 @@ impl RigidConstraint {
         let rebuilt = self.block.is_none();
         let block = match self.block.take() {
             Some(b) => b,
-            None if nc * 3 * q <= JOINT_MAX => {
+            None if nc * 3 * q <= self.joint_max => {
                 let rows: Vec<usize> = frames.iter().flat_map(|f| f.rows.iter().copied()).collect();
                 self.build_block(flow, t, &rows, frames[0].rotation, true, &mut solves)?
             }
             None => self.build_block(flow, t, &frames[0].rows, frames[0].rotation, false, &mut solves)?,
         };
         let m0 = block.m0;
-        let delta = MOBILITY_FLOOR;
         let lam_len = nc * 3 * q;
         // M̃⁻¹ on all markers: the joint block, or the shape's block rotated into each cell
         let turns: Vec<Rotation3<f64>> =
@@ -356,12 +396,11 @@ impl RigidConstraint {
             }
             let n = cells.model.n_nodes();
             let x = &cells.positions[c];
-            let centre = cells.model.center(x);
             let (mut f, mut torque) = (Vector3::zeros(), Vector3::zeros());
             for (p, fp) in forces[c * n..(c + 1) * n].iter().enumerate() {
                 let fp = Vector3::from(*fp);
                 f += fp;
-                torque += (x[p] - centre).cross(&fp);
+                torque += (x[p] - fr.centre).cross(&fp);
             }
             let base = lam_len + 6 * c;
             for a in 0..3 {
@@ -379,11 +418,7 @@ impl RigidConstraint {
             for (c, fr) in frames.iter().enumerate() {
                 for (m, &row) in fr.rows.iter().enumerate() {
                     let l = &x[c * 3 * q + 3 * m..c * 3 * q + 3 * m + 3];
-                    for (j, &w) in t.w.outer_view(row).expect("row").iter() {
-                        for a in 0..3 {
-                            loads[j][a] += w * l[a] / m0;
-                        }
-                    }
+                    add_spread(t, row, [l[0] / m0, l[1] / m0, l[2] / m0], &mut loads);
                 }
             }
             let v = match flow.plain_response(&loads, 1) {
@@ -401,7 +436,7 @@ impl RigidConstraint {
                 for m in 0..q {
                     let rig = fr.rigid(m, u);
                     for a in 0..3 {
-                        y[c * 3 * q + 3 * m + a] = wv[m][a] + delta * lam[3 * m + a] - rig[a];
+                        y[c * 3 * q + 3 * m + a] = wv[m][a] + MOBILITY_FLOOR * lam[3 * m + a] - rig[a];
                     }
                 }
                 let red = fr.reduce(lam);
@@ -461,30 +496,30 @@ impl RigidConstraint {
                 [u[0], u[1], u[2], u[3] / fr.radius, u[4] / fr.radius, u[5] / fr.radius]
             })
             .collect();
-        let residual = report.final_residual / report.rhs_norm.max(f64::MIN_POSITIVE);
         self.last = Some(x);
         Ok(RigidMotion {
             marker_forces,
             bodies,
-            stats: ConstraintStats { iterations, stokes_solves: solves, residual, rebuilt },
+            stats: ConstraintStats {
+                iterations,
+                stokes_solves: solves,
+                residual: report.relative_residual,
+                rebuilt,
+            },
         })
     }
 
-    /// The markers' loads on the fluid masters for `forces` (pN per marker, cell after cell).
-    pub fn spread(
-        &self,
-        t: &Transfer,
-        cells: &CellSet,
-        marker_forces: &[[f64; 3]],
-    ) -> Result<Vec<[f64; 3]>, CoreError> {
+    /// The markers' loads on the fluid masters for `marker_forces` (pN per marker, cell after
+    /// cell; eq. 19).
+    pub fn spread(&self, t: &Transfer, cells: &CellSet, marker_forces: &[[f64; 3]]) -> Vec<[f64; 3]> {
         let n = cells.model.n_nodes();
-        let mut all = vec![[0.0; 3]; t.w.rows()];
+        let mut loads = vec![[0.0; 3]; t.w.cols()];
         for (c, chunk) in marker_forces.chunks(self.markers.len()).enumerate() {
             for (&i, f) in self.markers.iter().zip(chunk) {
-                all[c * n + i] = *f;
+                add_spread(t, c * n + i, *f, &mut loads);
             }
         }
-        t.spread(&all)
+        loads
     }
 
     /// Builds the block `M̃ / m₀ = W A⁻¹ Wᵀ / m₀ + ε` (dimensionless) of the markers at transfer
@@ -506,9 +541,9 @@ impl RigidConstraint {
             let mut loads = vec![[0.0; 3]; n_nodes * k];
             for j in 0..k {
                 let (marker, a) = ((start + j) / 3, (start + j) % 3);
-                for (node, &w) in t.w.outer_view(rows[marker]).expect("row").iter() {
-                    loads[j * n_nodes + node][a] += w;
-                }
+                let mut unit = [0.0; 3];
+                unit[a] = 1.0;
+                add_spread(t, rows[marker], unit, &mut loads[j * n_nodes..(j + 1) * n_nodes]);
             }
             let v = flow.plain_response(&loads, k)?;
             *solves += k;
@@ -564,6 +599,15 @@ fn rotated_solve(factor: &Cholesky<f64, Dyn>, turn: &Rotation3<f64>, r: &[f64]) 
         out[3 * m..3 * m + 3].copy_from_slice(w.as_slice());
     }
     out
+}
+
+/// Adds the force `f` (pN) of transfer row `row` to the nodal loads `loads` (eq. 19).
+fn add_spread(t: &Transfer, row: usize, f: [f64; 3], loads: &mut [[f64; 3]]) {
+    for (j, &w) in t.w.outer_view(row).expect("row").iter() {
+        for a in 0..3 {
+            loads[j][a] += w * f[a];
+        }
+    }
 }
 
 /// Velocity at transfer rows `rows` from nodal values `v` (masters first).

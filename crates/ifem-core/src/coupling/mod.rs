@@ -59,8 +59,8 @@ use ifem_fluid::{FlowField, FluidParams, SolverOptions, StokesFlow};
 
 use crate::CoreError;
 use crate::cells::{CellSet, CellSpec, check_cells_fit};
-use crate::transfer::{FluidCloud, SUPPORT_FACTOR, Transfer, node_extents};
-use constraint::{ConstraintStats, RigidConstraint, select_markers};
+use crate::transfer::{FluidCloud, SUPPORT_FACTOR, Transfer};
+use constraint::{ConstraintStats, RigidConstraint};
 
 pub mod admission;
 pub mod constraint;
@@ -213,13 +213,11 @@ impl Simulation {
         let constraint = match implicit {
             Implicit::RigidCells => {
                 crate::positive("time.marker_spacing", options.marker_spacing, "element extents")?;
-                let x0 = &cells.positions[0];
-                let h = extents_near(&disc.mesh, model.center(x0), model.membrane.params.shape.radius);
-                let markers = select_markers(x0, model.n_surface(), h, options.marker_spacing);
-                let spacing = (options.marker_spacing, h);
                 let free = sim.flow.solve(None)?;
                 sim.counters.fluid_solves += 1;
-                Some(RigidConstraint::new(markers, spacing, free.velocity, options.constraint_tol)?)
+                let (mesh, spacing, tol) =
+                    (&sim.flow.disc.mesh, options.marker_spacing, options.constraint_tol);
+                Some(RigidConstraint::for_cells(mesh, &cells, spacing, free.velocity, tol)?)
             }
             _ => None,
         };
@@ -401,24 +399,6 @@ impl Coupled<'_> {
         self.breakdown.fluid += t0.elapsed().as_secs_f64();
         Ok(())
     }
-}
-
-/// The median per axis, over the mesh nodes within `radius` of `centre`, of the extents of the
-/// elements around each (µm): the grid spacing a cell there sees.
-fn extents_near(mesh: &ifem_fluid::Mesh, centre: Point3<f64>, radius: f64) -> nalgebra::Vector3<f64> {
-    let all = node_extents(mesh);
-    let near: Vec<_> = all
-        .iter()
-        .zip(&mesh.nodes)
-        .filter(|(_, x)| (Point3::from(**x) - centre).norm() <= radius)
-        .map(|(e, _)| *e)
-        .collect();
-    let pick = if near.is_empty() { &all } else { &near };
-    nalgebra::Vector3::from_fn(|a, _| {
-        let mut v: Vec<f64> = pick.iter().map(|e| e[a]).collect();
-        v.sort_by(f64::total_cmp);
-        v[v.len() / 2]
-    })
 }
 
 /// Nodal loads over all mesh nodes from values on the masters.

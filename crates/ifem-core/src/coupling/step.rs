@@ -53,10 +53,10 @@ impl Simulation {
     pub fn step(&mut self) -> Result<StepReport, CoreError> {
         let Some(mut c) = self.coupled() else { return self.plasma_step() };
         let check_due = c.steps % c.options.stability_check_every.max(1) == 0;
+        // rigid cells have no explicit elastic part to sub-step
         let (substeps, h) = match c.options.integrator {
-            _ if c.im.constraint.is_some() => (1, c.options.dt),
-            Integrator::SemiImplicit => (1, c.options.dt),
-            Integrator::Explicit => c.explicit_substeps(check_due)?,
+            Integrator::Explicit if c.im.constraint.is_none() => c.explicit_substeps(check_due)?,
+            _ => (1, c.options.dt),
         };
         let mut last = None;
         for _ in 0..substeps {
@@ -251,24 +251,14 @@ impl Coupled<'_> {
             stiffness: &stiffness,
             h,
         })?;
-        let loads = pad(self.flow, rc.spread(&t, &im.cells, &motion.marker_forces)?);
+        let loads = pad(self.flow, rc.spread(&t, &im.cells, &motion.marker_forces));
         let field = self.flow.solve(Some(&loads))?;
         self.counters.fluid_solves += motion.stats.stokes_solves + 1;
         self.counters.constraint_iterations += motion.stats.iterations;
         self.breakdown.fluid += t0.elapsed().as_secs_f64();
         let (viscosity, flow_rate) = self.geometry.viscosity_observable(&self.flow.disc, &field)?;
         let cells = &mut im.cells;
-        let n = cells.model.n_nodes();
-        let mut v = Vec::with_capacity(n * cells.len());
-        for (x, u) in cells.positions.iter().zip(&motion.bodies) {
-            let c = cells.model.center(x);
-            let (vel, w) =
-                (nalgebra::Vector3::new(u[0], u[1], u[2]), nalgebra::Vector3::new(u[3], u[4], u[5]));
-            v.extend(x.iter().map(|p| {
-                let r = vel + w.cross(&(p - c));
-                [r.x, r.y, r.z]
-            }));
-        }
+        let v = cells.rigid_velocities(&motion.bodies);
         cells.advance_rigid(&motion.bodies, h);
         if motion.bodies.iter().flatten().any(|u| !u.is_finite()) || !viscosity.is_finite() {
             return Err(CoreError::Diverged {
@@ -279,20 +269,12 @@ impl Coupled<'_> {
             });
         }
         let radius = cells.model.membrane.params.shape.radius;
-        if let Some((cell, u)) = motion
-            .bodies
-            .iter()
-            .enumerate()
-            .find(|(_, u)| h * (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt() > 0.5 * radius)
-        {
+        let moved = motion.bodies.iter().map(|u| h * (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt());
+        if let Some((cell, distance)) = moved.enumerate().find(|(_, d)| *d > 0.5 * radius) {
             return Err(CoreError::Diverged {
                 step: self.steps + 1,
                 time: self.time + h,
-                cause: Divergence::Runaway {
-                    cell,
-                    distance: h * (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt(),
-                    dt: h,
-                },
+                cause: Divergence::Runaway { cell, distance, dt: h },
                 last_good: None,
             });
         }
