@@ -7,7 +7,7 @@ use std::sync::Arc;
 
 use nalgebra::{Matrix3, Matrix6, Point3, Vector3, Vector6};
 
-use ifem_core::cells::{CellModel, CellSpec, Placement};
+use ifem_core::cells::{CellModel, CellSet, CellSpec, Placement, RigidLoads};
 use ifem_core::coupling::constraint::{RigidConstraint, Step, select_markers};
 use ifem_core::coupling::{ShearBox, Simulation, StepOptions, StiffeningForm};
 use ifem_core::transfer::{FluidCloud, SUPPORT_FACTOR};
@@ -60,6 +60,26 @@ fn rigid_map(r: &Vector3<f64>) -> nalgebra::Matrix3x6<f64> {
     k
 }
 
+/// Each cell's net force and torque about its centre of the particle forces `f`.
+fn net_loads(cells: &CellSet, f: &[[f64; 3]]) -> Vec<[f64; 6]> {
+    let n = cells.model.n_nodes();
+    cells
+        .positions
+        .iter()
+        .enumerate()
+        .map(|(c, x)| {
+            let centre = cells.model.center(x);
+            let (mut sf, mut st) = (Vector3::zeros(), Vector3::zeros());
+            for p in 0..n {
+                let fp = Vector3::from(f[c * n + p]);
+                sf += fp;
+                st += (x[p] - centre).cross(&fp);
+            }
+            [sf.x, sf.y, sf.z, st.x, st.y, st.z]
+        })
+        .collect()
+}
+
 #[test]
 fn constrained_cells_match_the_tie_with_the_same_points() {
     let mut sim = two_spheres(StiffeningForm::RigidCells, None, 2.0);
@@ -89,9 +109,15 @@ fn constrained_cells_match_the_tie_with_the_same_points() {
     }
     let free = sim.flow.solve(None).unwrap().velocity;
     let mut rc = RigidConstraint::new(markers.clone(), (1.0, h), free.clone(), 1e-12).unwrap();
-    let stiffness = vec![0.0; 36 * nc * nc];
-    let step =
-        Step { flow: &sim.flow, cells: &cells, t: &t, forces: &forces, stiffness: &stiffness, h: 1e-3 };
+    let net = net_loads(&cells, &forces);
+    // constant loads: their potential −(F, T)·(h V, h Ω), no stiffness; a step so short that the
+    // torque balanced at its end (the rotation vector's gradient) is the torque at its start
+    let h_step = 1e-9;
+    let loads = |u: &[[f64; 6]], stiff: bool| {
+        let energy = -h_step * net.iter().flatten().zip(u.iter().flatten()).map(|(f, v)| f * v).sum::<f64>();
+        Ok(RigidLoads { net: net.clone(), energy, stiffness: stiff.then(|| vec![0.0; 36 * nc * nc]) })
+    };
+    let step = Step { flow: &sim.flow, cells: &cells, t: &t, loads: &loads, h: h_step };
     let motion = rc.solve(&step).unwrap();
     assert!(motion.stats.residual < 1e-11, "{:?}", motion.stats);
     // the path of many cells: one block for the shape, rotated into each (the cells are placed
@@ -120,13 +146,7 @@ fn constrained_cells_match_the_tie_with_the_same_points() {
     let mut slip = Vec::new();
     for (c, x) in cells.positions.iter().enumerate() {
         let centre = cells.model.center(x);
-        let (mut f, mut torque) = (Vector3::zeros(), Vector3::zeros());
-        for p in 0..n {
-            let fp = Vector3::from(forces[c * n + p]);
-            f += fp;
-            torque += (x[p] - centre).cross(&fp);
-        }
-        let load = Vector6::new(f.x, f.y, f.z, torque.x, torque.y, torque.z);
+        let load = Vector6::from_column_slice(&net[c]);
         let mut j = Matrix6::zeros();
         for &i in &markers {
             let km = rigid_map(&(x[i] - centre));
@@ -188,45 +208,47 @@ fn markers_cover_the_outer_sheet_at_the_asked_spacing() {
 }
 
 #[test]
-fn the_bodies_aggregation_stiffness_is_the_derivative_of_their_net_force() {
+fn the_bodies_loads_are_the_gradient_of_their_energy_and_j_their_derivative() {
     let morse = ifem_aggregation::InteractionRange::CoarseGrained { width_um: 1.0 }
         .apply(&ifem_aggregation::Morse::paper())
         .unwrap();
     let sim = two_spheres(StiffeningForm::RigidCells, Some((morse, 1.2)), 0.6);
-    let cells = sim.cells().unwrap().clone();
+    let placed = sim.cells().unwrap().clone();
+    // as placed, and slid along each other and turned (where the bodies' step goes)
+    let mut slid = placed.clone();
+    slid.advance_rigid(&[[0.3, -0.1, 0.0, 0.0, 0.0, 0.2], [-0.3, 0.1, 0.0, 0.1, 0.0, -0.2]], 1.0);
+    for cells in [placed, slid] {
+        check_loads(&sim, &cells);
+    }
+}
+
+/// The bodies' loads at `cells` are the negative gradient of their energy, and their stiffness
+/// the derivative of the loads (finite differences of rigid motions).
+fn check_loads(sim: &Simulation, cells: &CellSet) {
     let agg = sim.aggregation().unwrap();
-    let (n, nc) = (cells.model.n_nodes(), cells.len());
-    let particle_forces = |cs: &ifem_core::cells::CellSet| {
-        let mut f = vec![nalgebra::Vector3::zeros(); n * nc];
-        cs.add_aggregation(agg, &mut f).unwrap();
-        f
-    };
-    let f: Vec<[f64; 3]> = particle_forces(&cells).iter().map(|v| [v.x, v.y, v.z]).collect();
-    let j = cells.rigid_stiffness(Some(agg), &f).unwrap();
-    let net = |cs: &ifem_core::cells::CellSet| -> Vec<f64> {
-        let f = particle_forces(cs);
-        let mut out = Vec::new();
-        for (c, x) in cs.positions.iter().enumerate() {
-            let centre = cs.model.center(x);
-            let (mut sf, mut st) = (Vector3::zeros(), Vector3::zeros());
-            for p in 0..n {
-                sf += f[c * n + p];
-                st += (x[p] - centre).cross(&f[c * n + p]);
-            }
-            out.extend([sf.x, sf.y, sf.z, st.x, st.y, st.z]);
-        }
-        out
-    };
-    let f0 = net(&cells);
+    let nc = cells.len();
+    let at = |cs: &CellSet| cs.rigid_loads(Some(agg), false).unwrap();
+    let start = cells.rigid_loads(Some(agg), true).unwrap();
+    let j = start.stiffness.clone().unwrap();
+    let net = |cs: &CellSet| -> Vec<f64> { at(cs).net.concat() };
+    let f0 = net(cells);
     assert!(f0[0].abs() > 1e-3, "the spheres do not attract: {f0:?}");
     let eps = 1e-5;
     for d in 0..nc {
         for mode in 0..6 {
-            let mut moved: ifem_core::cells::CellSet = cells.clone();
+            let mut moved: CellSet = cells.clone();
             let mut u = [[0.0; 6]; 2];
             u[d][mode] = 1.0;
             moved.advance_rigid(&u, eps);
             let f1 = net(&moved);
+            // the loads are the energy's negative gradient (translations and rotation vectors)
+            let (e1, e0) = (at(&moved).energy, start.energy);
+            let de = -(e1 - e0) / eps;
+            assert!(
+                (de - f0[6 * d + mode]).abs() < 1e-3 * f0.iter().fold(0.0f64, |a, v| a.max(v.abs())),
+                "cell {d} mode {mode}: −dE {de} vs load {}",
+                f0[6 * d + mode]
+            );
             for row in 0..6 * nc {
                 let fd = -(f1[row] - f0[row]) / eps;
                 let an = j[row * 6 * nc + 6 * d + mode];
@@ -299,29 +321,73 @@ fn a_bad_marker_spacing_is_refused_naming_the_field() {
     }
 }
 
-#[test]
-fn rigid_cells_thrown_by_the_explicit_attraction_stop_the_run() {
-    // two spheres 0.6 µm apart in the coarse-grained well's reach: at 20 ms the explicit
-    // attraction carries them into each other within a few steps
+/// The adhesion energy after `end` s of a doublet of paper-shaped discs (R = 4 µm, stacked
+/// along y 3.2 µm apart, the default scene's rouleau scaled by 0.8) in the coarse-grained well
+/// at step `dt`, and the most Newton iterations a step's bodies took.
+fn doublet_energy(dt: f64, end: f64) -> (f64, usize) {
     let morse = ifem_aggregation::InteractionRange::CoarseGrained { width_um: 1.0 }
         .apply(&ifem_aggregation::Morse::paper())
         .unwrap();
-    let mut sim = two_spheres(StiffeningForm::RigidCells, Some((morse, 1.2)), 0.6);
-    sim.options.dt = 0.02;
-    let mut outcome = None;
-    for _ in 0..6 {
-        if let Err(e) = sim.step() {
-            outcome = Some(e);
-            break;
-        }
+    let shape = EvansFung::new(4.0).unwrap();
+    let model =
+        Arc::new(CellModel::new(MembraneParams { shape, target_nodes: 500, ..Default::default() }).unwrap());
+    let spec = CellSpec {
+        model,
+        material: MooneyRivlin::preset(Stiffness::Normal),
+        placements: vec![
+            Placement::new([12.0, -1.6, 0.0], [0.0, 1.0, 0.0]).unwrap(),
+            Placement::new([12.0, 1.6, 0.0], [0.0, 1.0, 0.0]).unwrap(),
+        ],
+        elasticity: true,
+        buoyancy: 0.0,
+        anchors: Vec::new(),
+    };
+    let opts = StepOptions { dt, form: StiffeningForm::RigidCells, ..Default::default() };
+    let mut sim =
+        Simulation::new(shear_box(), Some(spec), Some((morse, 1.2)), opts, &SolverOptions::default())
+            .unwrap();
+    let (mut energy, mut newton) = (0.0, 0);
+    for i in 0..(end / dt).round() as usize {
+        let r = sim.step().unwrap_or_else(|e| panic!("dt {dt}, step {}: {e}", i + 1));
+        energy = r.adhesion_energy;
+        newton = newton.max(r.constraint.expect("constrained").body_iterations);
     }
-    match outcome {
-        Some(CoreError::Diverged { cause: Divergence::Overlap { a, b, points, dt }, .. }) => {
-            assert!(a != b && points > 0 && dt == 0.02);
+    (energy, newton)
+}
+
+#[test]
+fn rigid_cells_in_the_well_are_stable_at_the_coarse_grained_step() {
+    // the aggregation taken at the end of the step (backward Euler of the bodies): at 0.12 s,
+    // six times the step at which the attraction taken explicitly threw the default rouleau
+    // apart (20 ms, measured before the body step), the doublet settles into the same well as
+    // at a step three times smaller
+    let (coarse, newton) = doublet_energy(0.12, 0.48);
+    let (fine, _) = doublet_energy(0.04, 0.48);
+    assert!(fine < -1.0, "the discs did not adhere: E_ad {fine} aJ");
+    assert!((coarse / fine - 1.0).abs() < 0.01, "E_ad at dt 0.12 s {coarse} vs 0.04 s {fine} aJ");
+    eprintln!(
+        "E_ad {coarse} aJ at dt 0.12 s ({newton} Newton iterations at most per step), {fine} at 0.04 s"
+    );
+}
+
+#[test]
+fn a_step_that_carries_a_cell_too_far_stops_the_run() {
+    // one sphere 0.8 µm above the shear plane at 2 1/s: 1.6 µm/s, 3.2 µm in a step of 2 s
+    let model = sphere_model(3.0);
+    let spec = CellSpec {
+        model,
+        material: MooneyRivlin::preset(Stiffness::Hardened),
+        placements: vec![Placement::new([12.0, 0.8, 0.0], [0.0, 0.0, 1.0]).unwrap()],
+        elasticity: true,
+        buoyancy: 0.0,
+        anchors: Vec::new(),
+    };
+    let opts = StepOptions { dt: 2.0, form: StiffeningForm::RigidCells, ..Default::default() };
+    let mut sim = Simulation::new(shear_box(), Some(spec), None, opts, &SolverOptions::default()).unwrap();
+    match sim.step() {
+        Err(CoreError::Diverged { cause: Divergence::Runaway { cell, distance, dt }, .. }) => {
+            assert!(cell == 0 && distance > 1.5 && dt == 2.0, "cell {cell} moved {distance} at {dt}");
         }
-        Some(CoreError::Diverged { cause: Divergence::Runaway { distance, dt, .. }, .. }) => {
-            assert!(distance > 1.5 && dt == 0.02);
-        }
-        other => panic!("expected the overlap to stop the run, got {other:?}"),
+        other => panic!("expected the runaway to stop the run, got {other:?}"),
     }
 }

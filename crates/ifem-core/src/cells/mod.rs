@@ -13,4 +13,4 @@ mod set;
 
 pub use model::CellModel;
 pub use placement::{Placement, check_cells_fit};
-pub use set::{CellSet, CellSpec, Forces, Tether, move_particles};
+pub use set::{CellSet, CellSpec, Forces, RigidLoads, Tether, move_particles};

@@ -77,6 +77,17 @@ pub struct Forces {
     pub tractions: Vec<[f64; 3]>,
 }
 
+/// The loads on rigid cells at one configuration ([`CellSet::rigid_loads`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RigidLoads {
+    /// Net force and torque about its centre of every cell (pN, pN·µm).
+    pub net: Vec<[f64; 6]>,
+    /// Their potential (aJ): adhesion, tethers, buoyancy (`b y` of each centre).
+    pub energy: f64,
+    /// `J = −∂(F, T)/∂(x, θ)` ([`CellSet::rigid_stiffness`]), when asked.
+    pub stiffness: Option<Vec<f64>>,
+}
+
 /// The stiffness of the solid forces at one configuration, `K = K_el + K_tethers − Sᵀ J_agg S`
 /// (force increment `−K s` for a particle displacement `s`).
 pub struct SolidStiffness {
@@ -146,9 +157,17 @@ impl CellSet {
             energy = per_cell.iter().map(|(_, e)| e).sum();
             f = per_cell.into_iter().flat_map(|(f, _)| f).collect();
         }
+        let tethered = self.add_external_forces(&mut f);
+        Ok((f, energy + tethered))
+    }
+
+    /// Adds the buoyancy and tether forces to `f` (pN); returns the tethers' energy (aJ).
+    fn add_external_forces(&self, f: &mut [Vector3<f64>]) -> f64 {
+        let n = self.model.n_nodes();
+        let mut energy = 0.0;
         if self.buoyancy != 0.0 {
             // the net buoyancy of each cell, shared by particle volume
-            let vols = &model.membrane.volumes;
+            let vols = &self.model.membrane.volumes;
             let total: f64 = vols.iter().sum();
             for (i, fi) in f.iter_mut().enumerate() {
                 fi.y -= self.buoyancy * vols[i % n] / total;
@@ -160,7 +179,7 @@ impl CellSet {
             f[t.particle] -= d * t.stiffness;
             energy += 0.5 * t.stiffness * d.norm_squared();
         }
-        Ok((f, energy))
+        energy
     }
 
     /// Adds the aggregation force (eq. 15 at the outer-surface vertices, carried to the particles
@@ -317,6 +336,40 @@ impl CellSet {
             }
         }
         Ok(j)
+    }
+
+    /// The loads on the cells as rigid bodies ([`RigidLoads`]): aggregation, tethers and buoyancy.
+    /// The elastic forces are left out: they put no net force or torque on a cell.
+    pub fn rigid_loads(
+        &self,
+        agg: Option<&SurfaceInteraction<Morse>>,
+        with_stiffness: bool,
+    ) -> Result<RigidLoads, CoreError> {
+        let n = self.model.n_nodes();
+        let mut f = vec![Vector3::zeros(); n * self.len()];
+        let mut energy = self.add_external_forces(&mut f);
+        if let Some(agg) = agg {
+            energy += self.add_aggregation(agg, &mut f)?.0;
+        }
+        let mut net = Vec::with_capacity(self.len());
+        for (c, x) in self.positions.iter().enumerate() {
+            let centre = self.model.center(x);
+            // a constant force −b ŷ at the (volume-weighted) centre: potential b y_c
+            energy += self.buoyancy * centre.y;
+            let (mut force, mut torque) = (Vector3::zeros(), Vector3::zeros());
+            for (p, fp) in x.iter().zip(&f[c * n..(c + 1) * n]) {
+                force += fp;
+                torque += (p - centre).cross(fp);
+            }
+            net.push([force.x, force.y, force.z, torque.x, torque.y, torque.z]);
+        }
+        let stiffness = if with_stiffness {
+            let fa: Vec<[f64; 3]> = f.iter().map(|v| [v.x, v.y, v.z]).collect();
+            Some(self.rigid_stiffness(agg, &fa)?)
+        } else {
+            None
+        };
+        Ok(RigidLoads { net, energy, stiffness })
     }
 
     /// The velocity `V + Ω × (x − c)` of every particle of cells moving rigidly with `(V, Ω)`

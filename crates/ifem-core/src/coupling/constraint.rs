@@ -36,13 +36,14 @@
 
 use std::cell::{Cell, RefCell};
 
-use nalgebra::{Cholesky, DMatrix, DVector, Dyn, Matrix3, Point3, Rotation3, Vector3, Vector6};
+use nalgebra::{Cholesky, DMatrix, DVector, Dyn, Point3, Rotation3, Vector3, Vector6};
 
 use ifem_fluid::{Mesh, StokesFlow};
 use ifem_linalg::krylov::{Fgmres, FnOperator, GmresOptions};
 
+use super::body_step::{self, Loads, NoMovement};
 use crate::CoreError;
-use crate::cells::CellSet;
+use crate::cells::{CellSet, RigidLoads};
 use crate::transfer::{Transfer, node_extents};
 
 /// Relative floor ε of the markers' mobility: `δ = ε m₀`.
@@ -57,6 +58,9 @@ const BATCH_GAIN: usize = 6;
 
 /// Most outer iterations of one step.
 const MAX_OUTER: usize = 400;
+
+/// Relative gradient to which the bodies' implicit step is solved.
+const BODY_TOL: f64 = 1e-6;
 
 /// The markers of a cell: outer-sheet particles (sheet 0 of the membrane, indices `0..n_surface`
 /// of `x`) kept greedily in index order when at least `spacing` from every one kept, in the metric
@@ -90,6 +94,10 @@ fn extents_near(mesh: &Mesh, centre: Point3<f64>, radius: f64) -> Vector3<f64> {
     })
 }
 
+/// The cells' loads when they move rigidly with `(V, Ω)` (µm/s, 1/s; one per cell) over the
+/// step from its start, with their stiffness when asked (all zero: the loads at the start).
+pub type LoadsAt<'a> = dyn Fn(&[[f64; 6]], bool) -> Result<RigidLoads, CoreError> + 'a;
+
 /// What one step's constrained solve needs.
 #[derive(Clone, Copy)]
 pub struct Step<'a> {
@@ -99,10 +107,8 @@ pub struct Step<'a> {
     pub cells: &'a CellSet,
     /// The transfer at the cells' particles.
     pub t: &'a Transfer,
-    /// Forces on every particle (pN).
-    pub forces: &'a [[f64; 3]],
-    /// The cells' rigid stiffness ([`CellSet::rigid_stiffness`]).
-    pub stiffness: &'a [f64],
+    /// The cells' loads along the step ([`CellSet::rigid_loads`] of the moved cells).
+    pub loads: &'a LoadsAt<'a>,
     /// Step length (s).
     pub h: f64,
 }
@@ -123,12 +129,38 @@ impl From<CoreError> for Unconverged {
 /// reference mobility m₀ it is scaled by.
 #[derive(Debug, Clone)]
 struct Block {
-    rotation: Rotation3<f64>,
+    /// The orientation of each cell it covers when it was computed.
+    rotations: Vec<Rotation3<f64>>,
     factor: Cholesky<f64, Dyn>,
     m0: f64,
     /// Built over every cell's markers at once (their hydrodynamic coupling included), or over
     /// cell 0's and rotated into each cell.
     joint: bool,
+}
+
+impl Block {
+    /// `M̃⁻¹ r` on every cell's markers (segments of `3q`): each segment turned back by its
+    /// cell's rotation since the block was computed, solved, turned forward (`T M̃⁻¹ Tᵀ`). For
+    /// the joint block this carries the cells' coupling along when they turn together, as a
+    /// tumbling aggregate does; for the per-shape block it is the shape's block in each cell.
+    fn solve(&self, now: &[Rotation3<f64>], q: usize, r: &[f64]) -> Vec<f64> {
+        let turn = |c: usize| now[c] * self.rotations[if self.joint { c } else { 0 }].inverse();
+        let mut out = Vec::with_capacity(r.len());
+        if self.joint {
+            let turns: Vec<_> = (0..now.len()).map(turn).collect();
+            let back = turned(&turns, q, r, true);
+            let s = self.factor.solve(&DVector::from_column_slice(&back));
+            out.extend(turned(&turns, q, s.as_slice(), false));
+        } else {
+            for c in 0..now.len() {
+                let seg = &r[c * 3 * q..(c + 1) * 3 * q];
+                let back = turned(&[turn(c)], q, seg, true);
+                let s = self.factor.solve(&DVector::from_column_slice(&back));
+                out.extend(turned(&[turn(c)], q, s.as_slice(), false));
+            }
+        }
+        out
+    }
 }
 
 /// Default largest outer size (3 × markers × cells) for which the block is built over all cells
@@ -147,6 +179,13 @@ pub struct ConstraintStats {
     pub residual: f64,
     /// Whether the mobility block was (re)built this step.
     pub rebuilt: bool,
+    /// Newton iterations of the bodies' implicit step ([`super::body_step`]), over all its
+    /// sub-steps.
+    #[serde(default)]
+    pub body_iterations: usize,
+    /// Sub-steps the bodies' step was split into.
+    #[serde(default)]
+    pub body_substeps: usize,
 }
 
 /// The solution of one step: the markers' forces on the fluid and every cell's rigid velocity.
@@ -188,7 +227,6 @@ pub struct RigidConstraint {
 /// The per-step geometry of one cell: its markers' arms and the scaled rigid map.
 struct CellFrame {
     rows: Vec<usize>,
-    centre: Point3<f64>,
     arms: Vec<Vector3<f64>>,
     radius: f64,
     rotation: Rotation3<f64>,
@@ -286,7 +324,6 @@ impl RigidConstraint {
                 let radius = (arms.iter().map(|r| r.norm_squared()).sum::<f64>() / arms.len() as f64).sqrt();
                 CellFrame {
                     rows: self.markers.iter().map(|&i| c * n + i).collect(),
-                    centre,
                     arms,
                     radius,
                     rotation: cells.model.rotation(x),
@@ -295,13 +332,15 @@ impl RigidConstraint {
             .collect()
     }
 
-    /// Solves one step of length `h` at transfer `t` with the particle forces `forces` (pN) and
-    /// the cells' rigid stiffness `stiffness` ([`CellSet::rigid_stiffness`], `6n × 6n`): the
-    /// markers' forces on the fluid and every cell's rigid velocity. The stiffening part of the
-    /// forces is taken at the end of the step, linearized, `F(xⁿ⁺¹) ≈ F(xⁿ) − h J₊ U` with `J₊`
-    /// the positive part of `J` ([`stiffening_part`]): the repulsive core of the aggregation
-    /// (and the tethers) implicit, the attraction explicit. Kept blocks that no longer let the
-    /// outer solve converge are rebuilt once and the solve repeated.
+    /// Solves one step of length `h` at transfer `t`: the markers' forces on the fluid and every
+    /// cell's rigid velocity, the cells' loads taken at the end of the step (backward Euler).
+    /// First the bodies' step alone, with the resistance `S = K'ᵀ M̃⁻¹ K'` of the block: the
+    /// minimizing movement of [`body_step`] finds `U*` with `S U* + g = F(xⁿ + h U*)` whatever
+    /// the attraction's stiffness; then the full constrained system with the loads linearized
+    /// about `U*`, `F ≈ F* − h J₊ (U − U*)` (`J₊` the positive part of `J`: a negative
+    /// stiffness in the operator could turn the step against the force far from `U*`), which
+    /// corrects for what the block gets wrong. Kept blocks that no longer let the outer solve
+    /// converge are rebuilt once and the solve repeated.
     pub fn solve(&mut self, step: &Step<'_>) -> Result<RigidMotion, CoreError> {
         let fresh = self.block.is_none();
         match self.try_solve(step) {
@@ -316,7 +355,7 @@ impl RigidConstraint {
     }
 
     fn try_solve(&mut self, step: &Step<'_>) -> Result<RigidMotion, Unconverged> {
-        let Step { flow, cells, t, forces, stiffness, h } = *step;
+        let Step { flow, cells, t, loads, h } = *step;
         let frames = self.frames(cells);
         let q = self.markers.len();
         let nc = frames.len();
@@ -326,26 +365,18 @@ impl RigidConstraint {
             Some(b) => b,
             None if nc * 3 * q <= self.joint_max => {
                 let rows: Vec<usize> = frames.iter().flat_map(|f| f.rows.iter().copied()).collect();
-                self.build_block(flow, t, &rows, frames[0].rotation, true, &mut solves)?
+                let rotations = frames.iter().map(|f| f.rotation).collect();
+                self.build_block(flow, t, &rows, rotations, true, &mut solves)?
             }
-            None => self.build_block(flow, t, &frames[0].rows, frames[0].rotation, false, &mut solves)?,
+            None => {
+                self.build_block(flow, t, &frames[0].rows, vec![frames[0].rotation], false, &mut solves)?
+            }
         };
         let m0 = block.m0;
         let lam_len = nc * 3 * q;
-        // M̃⁻¹ on all markers: the joint block, or the shape's block rotated into each cell
-        let turns: Vec<Rotation3<f64>> =
-            frames.iter().map(|f| f.rotation * block.rotation.inverse()).collect();
-        let minv = |r: &[f64]| -> Vec<f64> {
-            if block.joint {
-                block.factor.solve(&DVector::from_column_slice(r)).as_slice().to_vec()
-            } else {
-                let mut out = Vec::with_capacity(r.len());
-                for (c, turn) in turns.iter().enumerate() {
-                    out.extend(rotated_solve(&block.factor, turn, &r[c * 3 * q..(c + 1) * 3 * q]));
-                }
-                out
-            }
-        };
+        // M̃⁻¹ on all markers: the joint block, or the shape's block, turned with the cells
+        let now: Vec<Rotation3<f64>> = frames.iter().map(|f| f.rotation).collect();
+        let minv = |r: &[f64]| block.solve(&now, q, r);
         let reduce_all = |s: &[f64]| -> DVector<f64> {
             let mut out = DVector::zeros(6 * nc);
             for (c, fr) in frames.iter().enumerate() {
@@ -372,19 +403,7 @@ impl RigidConstraint {
                 zmat.set_column(6 * c + j, &DVector::from_column_slice(&zc));
             }
         }
-        let scale = |i: usize| if i % 6 < 3 { 1.0 } else { 1.0 / frames[i / 6].radius };
-        let scaled = DMatrix::from_fn(nb, nb, |i, j| h * m0 * stiffness[i * nb + j] * scale(i) * scale(j));
-        let body = stiffening_part(&scaled);
-        schur += &body;
-        let schur = schur.lu();
-        if !schur.is_invertible() {
-            return Err(CoreError::invalid(
-                "time.marker_spacing",
-                "the markers cannot hold the cells' rigid motions",
-            )
-            .into());
-        }
-        // right-hand side: −W u₀ at the markers, m₀ K'ᵀ-scaled force and torque
+        // right-hand side of the markers' rows: −W u₀
         let size = self.size(nc);
         let mut b = vec![0.0; size];
         for (c, fr) in frames.iter().enumerate() {
@@ -394,19 +413,64 @@ impl RigidConstraint {
                     b[c * 3 * q + 3 * m + a] = -v[a];
                 }
             }
-            let n = cells.model.n_nodes();
-            let x = &cells.positions[c];
-            let (mut f, mut torque) = (Vector3::zeros(), Vector3::zeros());
-            for (p, fp) in forces[c * n..(c + 1) * n].iter().enumerate() {
-                let fp = Vector3::from(*fp);
-                f += fp;
-                torque += (x[p] - fr.centre).cross(&fp);
+        }
+        // the bodies' implicit step with the block's resistance, in the scaled unknowns
+        // U' = (V, R Ω): loads m₀ D (F, T), energy m₀ E, stiffness m₀ D J D (D = diag(1, 1/R))
+        let scale = |i: usize| if i % 6 < 3 { 1.0 } else { 1.0 / frames[i / 6].radius };
+        // d' = h U' the scaled displacement; the torque balanced is the energy's gradient in the
+        // rotation vector h Ω
+        let velocities = |d: &DVector<f64>| -> Vec<[f64; 6]> {
+            (0..nc).map(|c| std::array::from_fn(|i| d[6 * c + i] * scale(6 * c + i) / h)).collect()
+        };
+        let scaled = |bodies: &[[f64; 6]], l: RigidLoads| {
+            let mut force = DVector::zeros(nb);
+            for (c, (net, w)) in l.net.iter().zip(bodies).enumerate() {
+                let theta = Vector3::new(w[3], w[4], w[5]) * h;
+                let torque = body_step::rotation_gradient(theta, Vector3::new(net[3], net[4], net[5]));
+                for a in 0..3 {
+                    force[6 * c + a] = m0 * net[a];
+                    force[6 * c + 3 + a] = m0 * torque[a] * scale(6 * c + 3);
+                }
             }
-            let base = lam_len + 6 * c;
-            for a in 0..3 {
-                b[base + a] = m0 * f[a];
-                b[base + 3 + a] = m0 * torque[a] / fr.radius;
+            Loads {
+                energy: m0 * l.energy,
+                force,
+                stiffness: l
+                    .stiffness
+                    .map(|j| DMatrix::from_fn(nb, nb, |r, c| m0 * j[r * nb + c] * scale(r) * scale(c))),
             }
+        };
+        let g = reduce_all(&minv(&b[..lam_len]));
+        let movement = body_step::advance(&schur, &g, h, BODY_TOL, |d, stiff| {
+            let bodies = velocities(d);
+            loads(&bodies, stiff).map(|l| scaled(&bodies, l))
+        })?
+        .map_err(|e| {
+            let why = match e {
+                NoMovement::Unconverged(r) => format!(
+                    "not converged in {} sub-steps of {} Newton iterations (gradient {r:.1e})",
+                    body_step::MAX_SPLIT,
+                    body_step::MAX_NEWTON
+                ),
+                NoMovement::NonFinite => "the loads are not finite".to_string(),
+            };
+            CoreError::invalid(
+                "time.dt_s",
+                format!("the rigid cells' implicit step: {why}; reduce time.dt_s"),
+            )
+        })?;
+        let k_star = movement.loads.stiffness.as_ref().expect("stiffness at the minimum");
+        let body = body_step::positive_part(&(k_star * h));
+        let body_rhs = &movement.loads.force + &body * &movement.u;
+        b[lam_len..].copy_from_slice(body_rhs.as_slice());
+        schur += &body;
+        let schur = schur.lu();
+        if !schur.is_invertible() {
+            return Err(CoreError::invalid(
+                "time.marker_spacing",
+                "the markers cannot hold the cells' rigid motions",
+            )
+            .into());
         }
         let n_nodes = flow.disc.mesh.n_nodes();
         let products = Cell::new(0usize);
@@ -505,6 +569,8 @@ impl RigidConstraint {
                 stokes_solves: solves,
                 residual: report.relative_residual,
                 rebuilt,
+                body_iterations: movement.iterations,
+                body_substeps: movement.substeps,
             },
         })
     }
@@ -523,13 +589,13 @@ impl RigidConstraint {
     }
 
     /// Builds the block `M̃ / m₀ = W A⁻¹ Wᵀ / m₀ + ε` (dimensionless) of the markers at transfer
-    /// rows `rows` (cell 0's at `rotation`, or all cells' when `joint`) and factors it.
+    /// rows `rows` (cell 0's, or all cells' when `joint`; their `rotations`) and factors it.
     fn build_block(
         &mut self,
         flow: &StokesFlow,
         t: &Transfer,
         rows: &[usize],
-        rotation: Rotation3<f64>,
+        rotations: Vec<Rotation3<f64>>,
         joint: bool,
         solves: &mut usize,
     ) -> Result<Block, CoreError> {
@@ -567,35 +633,18 @@ impl RigidConstraint {
                 "the markers' mobility is not positive definite: markers too close for the fluid mesh",
             )
         })?;
-        Ok(Block { rotation, factor, m0, joint })
+        Ok(Block { rotations, factor, m0, joint })
     }
 }
 
-/// The part of the bodies' stiffness taken implicitly: the positive semi-definite part of its
-/// symmetric part. A negative stiffness (the attraction beyond the Morse inflection point weakens
-/// as the cells part) taken implicitly with `h |J| >` the hydrodynamic resistance would turn the
-/// step's motion against the force (measured: the default rouleau flew apart in three steps); it
-/// stays explicit, as do the non-symmetric arm terms.
-fn stiffening_part(j: &DMatrix<f64>) -> DMatrix<f64> {
-    let sym = (j + j.transpose()) * 0.5;
-    let eig = sym.symmetric_eigen();
-    let clipped = DMatrix::from_diagonal(&eig.eigenvalues.map(|l| l.max(0.0)));
-    &eig.eigenvectors * clipped * eig.eigenvectors.transpose()
-}
-
-/// `R M̃⁻¹ Rᵀ r` for a block kept at another orientation (`turn` = now ∘ then⁻¹), marker by marker.
-fn rotated_solve(factor: &Cholesky<f64, Dyn>, turn: &Rotation3<f64>, r: &[f64]) -> Vec<f64> {
-    let back: Matrix3<f64> = turn.inverse().into_inner();
-    let fwd: Matrix3<f64> = turn.into_inner();
-    let mut v = DVector::<f64>::zeros(r.len());
-    for (m, chunk) in r.chunks(3).enumerate() {
-        let w = back * Vector3::new(chunk[0], chunk[1], chunk[2]);
-        v.fixed_rows_mut::<3>(3 * m).copy_from(&w);
-    }
-    let s = factor.solve(&v);
+/// Marker values `r` (segments of `3q`, one per turn) rotated marker by marker by `turns`
+/// (`back`: by their inverses).
+fn turned(turns: &[Rotation3<f64>], q: usize, r: &[f64], back: bool) -> Vec<f64> {
     let mut out = vec![0.0; r.len()];
-    for m in 0..r.len() / 3 {
-        let w = fwd * s.fixed_rows::<3>(3 * m).into_owned();
+    for (m, chunk) in r.chunks(3).enumerate() {
+        let turn = &turns[m / q];
+        let v = Vector3::new(chunk[0], chunk[1], chunk[2]);
+        let w = if back { turn.inverse() * v } else { turn * v };
         out[3 * m..3 * m + 3].copy_from_slice(w.as_slice());
     }
     out

@@ -63,6 +63,7 @@ use crate::transfer::{FluidCloud, SUPPORT_FACTOR, Transfer};
 use constraint::{ConstraintStats, RigidConstraint};
 
 pub mod admission;
+pub mod body_step;
 pub mod constraint;
 pub mod implicit;
 pub mod options;

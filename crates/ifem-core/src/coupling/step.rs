@@ -239,18 +239,25 @@ impl Coupled<'_> {
         let t = self.transfer()?;
         let forces = self.forces()?;
         let im = &mut *self.im;
-        let t1 = Instant::now();
-        let stiffness = im.cells.rigid_stiffness(im.aggregation.as_ref(), &forces.particles)?;
-        self.breakdown.aggregation += t1.elapsed().as_secs_f64();
+        // the loads of the moved cells, timed as aggregation
+        let (agg, start) = (im.aggregation.as_ref(), &im.cells);
+        let load_time = std::cell::Cell::new(0.0);
+        let loads = |bodies: &[[f64; 6]], stiff: bool| {
+            let t1 = Instant::now();
+            let l = if bodies.iter().flatten().all(|v| *v == 0.0) {
+                start.rigid_loads(agg, stiff)
+            } else {
+                let mut moved = start.clone();
+                moved.advance_rigid(bodies, h);
+                moved.rigid_loads(agg, stiff)
+            };
+            load_time.set(load_time.get() + t1.elapsed().as_secs_f64());
+            l
+        };
         let t0 = Instant::now();
-        let motion = rc.solve(&Step {
-            flow: self.flow,
-            cells: &im.cells,
-            t: &t,
-            forces: &forces.particles,
-            stiffness: &stiffness,
-            h,
-        })?;
+        let motion = rc.solve(&Step { flow: self.flow, cells: start, t: &t, loads: &loads, h })?;
+        self.breakdown.aggregation += load_time.get();
+        self.breakdown.fluid -= load_time.get();
         let loads = pad(self.flow, rc.spread(&t, &im.cells, &motion.marker_forces));
         let field = self.flow.solve(Some(&loads))?;
         self.counters.fluid_solves += motion.stats.stokes_solves + 1;
