@@ -14,12 +14,13 @@
 //! measurement is in `examples/coupled_breakdown.rs`.
 //!
 //! `coupled/rigid-cells/<mesh>` (`IFEM_BENCH_COUPLED_FORMS` picks the groups, default
-//! `tie,rigid-cells`): the same scene at dt = 1 ms with `time.stiffening_form = "rigid-cells"`
-//! (markers 1.5 element extents apart, the operator factored once at set-up; issue 14). The
-//! warm-up steps include the first, which builds the markers' mobility block; a timed step is the
-//! transfer, the forces, the bodies' aggregation stiffness, the constrained FGMRES solve (one
-//! Stokes solve per iteration, warm-started), the field of the markers' forces and the rigid
-//! motion — and, when the kept block went stale, its rebuild.
+//! `tie,rigid-cells`): the same scene with `time.stiffening_form = "rigid-cells"` (markers at the
+//! default spacing, the operator factored once at set-up; issue 14) at dt = 0.12 s
+//! (`IFEM_BENCH_RIGID_DT` in s), stable since the bodies' loads are taken at the end of the step.
+//! The warm-up steps include the first, which builds the markers' mobility block; a timed step is
+//! the transfer, the forces, the bodies' implicit step (Newton on their loads), the constrained
+//! FGMRES solve (one Stokes solve per iteration, warm-started), the field of the markers' forces
+//! and the rigid motion — and, when the kept block went stale, its rebuild.
 
 use std::hint::black_box;
 use std::time::Duration;
@@ -57,13 +58,16 @@ fn coupled_step(c: &mut Criterion) {
     for form in forms.split(',').map(str::trim).filter(|f| !f.is_empty()) {
         match form {
             "tie" => bench_form(c, "coupled/step", None),
-            "rigid-cells" => bench_form(c, "coupled/rigid-cells", Some(1.5)),
+            "rigid-cells" => {
+                let dt = std::env::var("IFEM_BENCH_RIGID_DT").map_or(0.12, |v| v.parse().expect("IFEM_BENCH_RIGID_DT: s"));
+                bench_form(c, "coupled/rigid-cells", Some(dt))
+            }
             other => panic!("IFEM_BENCH_COUPLED_FORMS: tie or rigid-cells, got {other}"),
         }
     }
 }
 
-/// One group: the tie (`None`) or rigid cells with markers `spacing` elements apart.
+/// One group: the tie (`None`) or rigid cells at step `dt` (s).
 fn bench_form(c: &mut Criterion, group_name: &str, rigid: Option<f64>) {
     let mut group = c.benchmark_group(group_name);
     group.sample_size(10).measurement_time(Duration::from_secs(30)).sampling_mode(SamplingMode::Flat);
@@ -71,13 +75,10 @@ fn bench_form(c: &mut Criterion, group_name: &str, rigid: Option<f64>) {
         let mut scene = Scene::from_toml(DEFAULT_SCENE).expect("default scene");
         scene.domain_mut().expect("the default scene is a sheared box").elements = elements;
         scene.time.stability_check_every = 1_000_000_000;
-        if let Some(spacing) = rigid {
+        if let Some(dt) = rigid {
             scene.time.stiffening_form = StiffeningForm::RigidCells;
-            scene.time.marker_spacing = spacing;
-            // the attraction is explicit on rigid cells: at 20 ms the rouleau collides, at 1 ms
-            // it settles into the well (measured)
-            scene.time.dt_s = 1e-3;
-            scene.time.end_s = 1.0;
+            scene.time.dt_s = dt;
+            scene.time.end_s = 1e6 * dt;
             scene.time.average_from_s = 0.0;
         }
         let mut run = Run::new(scene, None, &SolverOptions::default()).expect("set-up");

@@ -116,7 +116,10 @@ fn shipped_scenes_parse_and_place_their_cells() {
         assert!(effects.elasticity);
         n += 1;
     }
-    assert_eq!(n, 9, "default, §3.1 adhered cell and rouleau, 6 cells × 3 rates, 10 cells × 3 rates");
+    assert_eq!(
+        n, 10,
+        "default, the rouleau with rigid cells, §3.1 adhered cell and rouleau, 6 cells × 3 rates, 10 cells × 3 rates"
+    );
 }
 
 #[test]

@@ -9,18 +9,20 @@
 //! ```text
 //! A u − Wᵀλ = f_walls         Stokes (eqs. 16–17), the markers' forces as loads
 //! W u − K U + δ λ = 0          no slip at the markers; δ = ε m₀ a floor on their mobility
-//! Kᵀλ + h J₊ U = F             each cell's net force and torque (aggregation, tethers), its
-//!                              stiffening part at the end of the step
+//! Kᵀλ = F(xⁿ + h U)            each cell's net force and torque (aggregation, tethers,
+//!                              buoyancy) at the end of the step (backward Euler)
 //! ```
 //!
 //! `K_q U = V + Ω × r_q`. With `u = u₀ + A⁻¹Wᵀλ` (`u₀` the cell-free flow, one solve per run):
 //!
 //! ```text
-//! [M + δ  −K  ] [λ]   [−W u₀]
-//! [Kᵀ    h J₊] [U] = [  F  ]       M = W A⁻¹ Wᵀ, the markers' mobility
+//! [M + δ  −K  ] [λ]   [−W u₀      ]
+//! [Kᵀ    h J₊] [U] = [F̄ + h J₊ U*]       M = W A⁻¹ Wᵀ, the markers' mobility
 //! ```
 //!
-//! solved by FGMRES, one Stokes solve with the fixed `A` per product, with the block
+//! the loads linearized about `U*`, the bodies' step alone with the block's resistance
+//! (`S U* + g = F̄`, [`super::body_step`]: the minimizing movement, `F̄` its loads, `J₊` the
+//! positive part of their stiffness at its end), solved by FGMRES, one Stokes solve with the fixed `A` per product, with the block
 //! preconditioner of the rigid-body immersed codes (Kallemov et al. 2016; IBAMR's
 //! CIBSaddlePointSolver): per cell the dense `M̃_c = W_c A⁻¹ W_cᵀ + δ` (3 solves per marker,
 //! batched; over all cells' markers at once while that is small, else for one cell and rotated
