@@ -59,7 +59,8 @@ fn coupled_step(c: &mut Criterion) {
         match form {
             "tie" => bench_form(c, "coupled/step", None),
             "rigid-cells" => {
-                let dt = std::env::var("IFEM_BENCH_RIGID_DT").map_or(0.12, |v| v.parse().expect("IFEM_BENCH_RIGID_DT: s"));
+                let dt = std::env::var("IFEM_BENCH_RIGID_DT")
+                    .map_or(0.12, |v| v.parse().expect("IFEM_BENCH_RIGID_DT: s"));
                 bench_form(c, "coupled/rigid-cells", Some(dt))
             }
             other => panic!("IFEM_BENCH_COUPLED_FORMS: tie or rigid-cells, got {other}"),

@@ -205,10 +205,10 @@ pub enum Divergence {
         /// The factor α of the implicit stiffness.
         alpha: f64,
     },
-    /// Two rigid cells overlap after the step: the explicit attraction carried them into each
-    /// other (their approach is not slowed by an unresolved gap).
+    /// Two rigid cells overlap after the step: nothing kept them apart (no repulsive core
+    /// between them, and the coarse mesh resolves no lubrication in the gap).
     #[error(
-        "cells {a} and {b} overlap after the step ({points} outer-surface points of cell {a} inside cell {b}) at dt = {dt} s: the attraction between rigid cells is explicit; reduce time.dt_s (about 1 ms on a coarse mesh)"
+        "cells {a} and {b} overlap after the step ({points} outer-surface points of cell {a} inside cell {b}) at dt = {dt} s: nothing holds rigid cells apart but the aggregation's repulsive core and the resolved flow in the gap; reduce time.dt_s or refine the mesh"
     )]
     Overlap {
         /// The cell whose surface entered the other.
@@ -220,9 +220,10 @@ pub enum Divergence {
         /// The step (s).
         dt: f64,
     },
-    /// A rigid cell moved more than half its radius in one step: the explicit attraction threw it.
+    /// A rigid cell moved more than half its radius in one step, farther than the step's
+    /// transfer and markers (those of its start) describe.
     #[error(
-        "cell {cell} moved {distance:.3} µm in one step of {dt} s (more than half its radius): the attraction between rigid cells is explicit and unstable at this step; reduce time.dt_s (about 1 ms on a coarse mesh)"
+        "cell {cell} moved {distance:.3} µm in one step of {dt} s (more than half its radius; the step's transfer and markers are those of its start); reduce time.dt_s"
     )]
     Runaway {
         /// The cell.

@@ -391,3 +391,25 @@ fn a_step_that_carries_a_cell_too_far_stops_the_run() {
         other => panic!("expected the runaway to stop the run, got {other:?}"),
     }
 }
+
+#[test]
+fn rigid_cells_carried_into_each_other_stop_the_run() {
+    // two spheres 0.6 µm apart on either side of the shear plane, no aggregation (no repulsive
+    // core): the shear carries them into each other at ±1.6 µm/s, and nothing on this coarse mesh
+    // holds them apart
+    let mut sim = two_spheres(StiffeningForm::RigidCells, None, 0.6);
+    sim.options.dt = 0.4;
+    let mut outcome = None;
+    for _ in 0..6 {
+        if let Err(e) = sim.step() {
+            outcome = Some(e);
+            break;
+        }
+    }
+    match outcome {
+        Some(CoreError::Diverged { cause: Divergence::Overlap { a, b, points, dt }, .. }) => {
+            assert!(a != b && points > 0 && dt == 0.4, "cells {a}, {b}: {points} points at {dt}");
+        }
+        other => panic!("expected the overlap to stop the run, got {other:?}"),
+    }
+}
