@@ -9,11 +9,12 @@
 //! ```
 //!
 //! (Jordan–Kinderlehrer–Otto's minimizing movement; `g` the bodies' part of the flow without
-//! loads). `Φ` is bounded below whenever `E` is, so the step has a solution at any `h`, the
-//! energy cannot grow through it, and Newton with a line search on `Φ` finds it from any start.
-//! Beyond the inflection point of an attraction the Hessian `S + h K` (`K = ∇²E`) may be
-//! indefinite far from the minimum: there the direction uses `S + h K₊`, `K₊` the positive part,
-//! which is a descent direction of `Φ` whatever `h`. Used by [`super::constraint`] for rigid cells
+//! loads). `Φ` is bounded below whenever `E` is, so the step has a solution at any `h`, and
+//! `Φ(u) ≤ Φ(0)`: without flow (`g = 0`) the energy cannot grow through a step. Newton with a line search on `Φ` descends to a minimum
+//! (a local one: `E` is not convex). Beyond the inflection point of an attraction the Hessian
+//! `S + h K` (`K = ∇²E`) may be indefinite far from the minimum: there the direction uses
+//! `S + h K₊`, `K₊` the positive part, a descent direction of `Φ` whatever `h`. A step Newton
+//! does not finish in a few tens of iterations is split into sub-steps ([`advance`]). Used by [`super::constraint`] for rigid cells
 //! whose aggregation and tethers are taken at the end of the step (issue 14, item 5).
 
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
