@@ -60,26 +60,6 @@ fn rigid_map(r: &Vector3<f64>) -> nalgebra::Matrix3x6<f64> {
     k
 }
 
-/// Each cell's net force and torque about its centre of the particle forces `f`.
-fn net_loads(cells: &CellSet, f: &[[f64; 3]]) -> Vec<[f64; 6]> {
-    let n = cells.model.n_nodes();
-    cells
-        .positions
-        .iter()
-        .enumerate()
-        .map(|(c, x)| {
-            let centre = cells.model.center(x);
-            let (mut sf, mut st) = (Vector3::zeros(), Vector3::zeros());
-            for p in 0..n {
-                let fp = Vector3::from(f[c * n + p]);
-                sf += fp;
-                st += (x[p] - centre).cross(&fp);
-            }
-            [sf.x, sf.y, sf.z, st.x, st.y, st.z]
-        })
-        .collect()
-}
-
 #[test]
 fn constrained_cells_match_the_tie_with_the_same_points() {
     let mut sim = two_spheres(StiffeningForm::RigidCells, None, 2.0);
@@ -109,7 +89,7 @@ fn constrained_cells_match_the_tie_with_the_same_points() {
     }
     let free = sim.flow.solve(None).unwrap().velocity;
     let mut rc = RigidConstraint::new(markers.clone(), (1.0, h), free.clone(), 1e-12).unwrap();
-    let net = net_loads(&cells, &forces);
+    let net = cells.net_loads(&forces.iter().map(|f| Vector3::from(*f)).collect::<Vec<_>>());
     // constant loads: their potential −(F, T)·(h V, h Ω), no stiffness; a step so short that the
     // torque balanced at its end (the rotation vector's gradient) is the torque at its start
     let h_step = 1e-9;

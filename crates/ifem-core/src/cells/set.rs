@@ -351,18 +351,9 @@ impl CellSet {
         if let Some(agg) = agg {
             energy += self.add_aggregation(agg, &mut f)?.0;
         }
-        let mut net = Vec::with_capacity(self.len());
-        for (c, x) in self.positions.iter().enumerate() {
-            let centre = self.model.center(x);
-            // a constant force −b ŷ at the (volume-weighted) centre: potential b y_c
-            energy += self.buoyancy * centre.y;
-            let (mut force, mut torque) = (Vector3::zeros(), Vector3::zeros());
-            for (p, fp) in x.iter().zip(&f[c * n..(c + 1) * n]) {
-                force += fp;
-                torque += (p - centre).cross(fp);
-            }
-            net.push([force.x, force.y, force.z, torque.x, torque.y, torque.z]);
-        }
+        // a constant force −b ŷ at each (volume-weighted) centre: potential b y_c
+        energy += self.positions.iter().map(|x| self.buoyancy * self.model.center(x).y).sum::<f64>();
+        let net = self.net_loads(&f);
         let stiffness = if with_stiffness {
             let fa: Vec<[f64; 3]> = f.iter().map(|v| [v.x, v.y, v.z]).collect();
             Some(self.rigid_stiffness(agg, &fa)?)
@@ -370,6 +361,23 @@ impl CellSet {
             None
         };
         Ok(RigidLoads { net, energy, stiffness })
+    }
+
+    /// Each cell's net force and torque about its centre (pN, pN·µm) of the particle forces `f`
+    /// (cell after cell).
+    pub fn net_loads(&self, f: &[Vector3<f64>]) -> Vec<[f64; 6]> {
+        let n = self.model.n_nodes();
+        let mut net = Vec::with_capacity(self.len());
+        for (c, x) in self.positions.iter().enumerate() {
+            let centre = self.model.center(x);
+            let (mut force, mut torque) = (Vector3::zeros(), Vector3::zeros());
+            for (p, fp) in x.iter().zip(&f[c * n..(c + 1) * n]) {
+                force += fp;
+                torque += (p - centre).cross(fp);
+            }
+            net.push([force.x, force.y, force.z, torque.x, torque.y, torque.z]);
+        }
+        net
     }
 
     /// The velocity `V + Ω × (x − c)` of every particle of cells moving rigidly with `(V, Ω)`

@@ -38,21 +38,26 @@
 
 use std::cell::{Cell, RefCell};
 
-use nalgebra::{Cholesky, DMatrix, DVector, Dyn, Point3, Rotation3, Vector3, Vector6};
+use nalgebra::{DMatrix, DVector, Rotation3, Vector3, Vector6};
 
 use ifem_fluid::{Mesh, StokesFlow};
 use ifem_linalg::krylov::{Fgmres, FnOperator, GmresOptions};
 
+mod markers;
+mod mobility;
+
+pub use markers::select_markers;
+
+use markers::extents_near;
+use mobility::{Block, add_spread, interpolate_rows};
+
 use super::body_step::{self, Loads, NoMovement};
 use crate::CoreError;
 use crate::cells::{CellSet, RigidLoads};
-use crate::transfer::{Transfer, node_extents};
+use crate::transfer::Transfer;
 
 /// Relative floor ε of the markers' mobility: `δ = ε m₀`.
 pub const MOBILITY_FLOOR: f64 = 1e-6;
-
-/// Columns per batched solve while a mobility block is built.
-const BATCH: usize = 32;
 
 /// How many times cheaper a column of a batched solve is than a single solve (measured on the
 /// default scene: 11.6 against 74 ms, `benches/SPIKE-constrained-tie.md`).
@@ -63,38 +68,6 @@ const MAX_OUTER: usize = 400;
 
 /// Relative gradient to which the bodies' implicit step is solved.
 const BODY_TOL: f64 = 1e-6;
-
-/// The markers of a cell: outer-sheet particles (sheet 0 of the membrane, indices `0..n_surface`
-/// of `x`) kept greedily in index order when at least `spacing` from every one kept, in the metric
-/// `|Δx|_h = (Σ_a (Δx_a / h_a)²)^{1/2}` of the element extents `h` (µm per axis): markers about
-/// `spacing` elements apart along every axis of an anisotropic mesh.
-pub fn select_markers(x: &[Point3<f64>], n_surface: usize, h: Vector3<f64>, spacing: f64) -> Vec<usize> {
-    let mut kept: Vec<usize> = Vec::new();
-    for i in 0..n_surface.min(x.len()) {
-        if kept.iter().all(|&j| (x[i] - x[j]).component_div(&h).norm() >= spacing) {
-            kept.push(i);
-        }
-    }
-    kept
-}
-
-/// The median per axis, over the mesh nodes within `radius` of `centre`, of the extents of the
-/// elements around each (µm): the grid spacing a cell there sees.
-fn extents_near(mesh: &Mesh, centre: Point3<f64>, radius: f64) -> Vector3<f64> {
-    let all = node_extents(mesh);
-    let near: Vec<_> = all
-        .iter()
-        .zip(&mesh.nodes)
-        .filter(|(_, x)| (Point3::from(**x) - centre).norm() <= radius)
-        .map(|(e, _)| *e)
-        .collect();
-    let pick = if near.is_empty() { &all } else { &near };
-    Vector3::from_fn(|a, _| {
-        let mut v: Vec<f64> = pick.iter().map(|e| e[a]).collect();
-        v.sort_by(f64::total_cmp);
-        v[v.len() / 2]
-    })
-}
 
 /// The cells' loads when they move rigidly with `(V, Ω)` (µm/s, 1/s; one per cell) over the
 /// step from its start, with their stiffness when asked (all zero: the loads at the start).
@@ -124,44 +97,6 @@ struct Unconverged {
 impl From<CoreError> for Unconverged {
     fn from(error: CoreError) -> Self {
         Self { solves: 0, error }
-    }
-}
-
-/// The factored mobility block of a cell shape, in the orientation it was computed at, with the
-/// reference mobility m₀ it is scaled by.
-#[derive(Debug, Clone)]
-struct Block {
-    /// The orientation of each cell it covers when it was computed.
-    rotations: Vec<Rotation3<f64>>,
-    factor: Cholesky<f64, Dyn>,
-    m0: f64,
-    /// Built over every cell's markers at once (their hydrodynamic coupling included), or over
-    /// cell 0's and rotated into each cell.
-    joint: bool,
-}
-
-impl Block {
-    /// `M̃⁻¹ r` on every cell's markers (segments of `3q`): each segment turned back by its
-    /// cell's rotation since the block was computed, solved, turned forward (`T M̃⁻¹ Tᵀ`). For
-    /// the joint block this carries the cells' coupling along when they turn together, as a
-    /// tumbling aggregate does; for the per-shape block it is the shape's block in each cell.
-    fn solve(&self, now: &[Rotation3<f64>], q: usize, r: &[f64]) -> Vec<f64> {
-        let turn = |c: usize| now[c] * self.rotations[if self.joint { c } else { 0 }].inverse();
-        let mut out = Vec::with_capacity(r.len());
-        if self.joint {
-            let turns: Vec<_> = (0..now.len()).map(turn).collect();
-            let back = turned(&turns, q, r, true);
-            let s = self.factor.solve(&DVector::from_column_slice(&back));
-            out.extend(turned(&turns, q, s.as_slice(), false));
-        } else {
-            for c in 0..now.len() {
-                let seg = &r[c * 3 * q..(c + 1) * 3 * q];
-                let back = turned(&[turn(c)], q, seg, true);
-                let s = self.factor.solve(&DVector::from_column_slice(&back));
-                out.extend(turned(&[turn(c)], q, s.as_slice(), false));
-            }
-        }
-        out
     }
 }
 
@@ -368,11 +303,17 @@ impl RigidConstraint {
             None if nc * 3 * q <= self.joint_max => {
                 let rows: Vec<usize> = frames.iter().flat_map(|f| f.rows.iter().copied()).collect();
                 let rotations = frames.iter().map(|f| f.rotation).collect();
-                self.build_block(flow, t, &rows, rotations, true, &mut solves)?
+                Block::build(&mut self.m0, flow, t, &rows, rotations, true, &mut solves)?
             }
-            None => {
-                self.build_block(flow, t, &frames[0].rows, vec![frames[0].rotation], false, &mut solves)?
-            }
+            None => Block::build(
+                &mut self.m0,
+                flow,
+                t,
+                &frames[0].rows,
+                vec![frames[0].rotation],
+                false,
+                &mut solves,
+            )?,
         };
         let m0 = block.m0;
         let lam_len = nc * 3 * q;
@@ -589,89 +530,4 @@ impl RigidConstraint {
         }
         loads
     }
-
-    /// Builds the block `M̃ / m₀ = W A⁻¹ Wᵀ / m₀ + ε` (dimensionless) of the markers at transfer
-    /// rows `rows` (cell 0's, or all cells' when `joint`; their `rotations`) and factors it.
-    fn build_block(
-        &mut self,
-        flow: &StokesFlow,
-        t: &Transfer,
-        rows: &[usize],
-        rotations: Vec<Rotation3<f64>>,
-        joint: bool,
-        solves: &mut usize,
-    ) -> Result<Block, CoreError> {
-        let n_nodes = flow.disc.mesh.n_nodes();
-        let cols = 3 * rows.len();
-        let mut m = DMatrix::<f64>::zeros(cols, cols);
-        for start in (0..cols).step_by(BATCH) {
-            let k = BATCH.min(cols - start);
-            let mut loads = vec![[0.0; 3]; n_nodes * k];
-            for j in 0..k {
-                let (marker, a) = ((start + j) / 3, (start + j) % 3);
-                let mut unit = [0.0; 3];
-                unit[a] = 1.0;
-                add_spread(t, rows[marker], unit, &mut loads[j * n_nodes..(j + 1) * n_nodes]);
-            }
-            let v = flow.plain_response(&loads, k)?;
-            *solves += k;
-            for j in 0..k {
-                let wv = interpolate_rows(t, rows, &v[j * n_nodes..(j + 1) * n_nodes]);
-                for (marker, val) in wv.iter().enumerate() {
-                    for a in 0..3 {
-                        m[(3 * marker + a, start + j)] = val[a];
-                    }
-                }
-            }
-        }
-        let m0 = *self.m0.get_or_insert_with(|| m.diagonal().mean());
-        let mut s = (&m + m.transpose()) * (0.5 / m0);
-        for i in 0..cols {
-            s[(i, i)] += MOBILITY_FLOOR;
-        }
-        let factor = Cholesky::new(s).ok_or_else(|| {
-            CoreError::invalid(
-                "time.marker_spacing",
-                "the markers' mobility is not positive definite: markers too close for the fluid mesh",
-            )
-        })?;
-        Ok(Block { rotations, factor, m0, joint })
-    }
-}
-
-/// Marker values `r` (segments of `3q`, one per turn) rotated marker by marker by `turns`
-/// (`back`: by their inverses).
-fn turned(turns: &[Rotation3<f64>], q: usize, r: &[f64], back: bool) -> Vec<f64> {
-    let mut out = vec![0.0; r.len()];
-    for (m, chunk) in r.chunks(3).enumerate() {
-        let turn = &turns[m / q];
-        let v = Vector3::new(chunk[0], chunk[1], chunk[2]);
-        let w = if back { turn.inverse() * v } else { turn * v };
-        out[3 * m..3 * m + 3].copy_from_slice(w.as_slice());
-    }
-    out
-}
-
-/// Adds the force `f` (pN) of transfer row `row` to the nodal loads `loads` (eq. 19).
-fn add_spread(t: &Transfer, row: usize, f: [f64; 3], loads: &mut [[f64; 3]]) {
-    for (j, &w) in t.w.outer_view(row).expect("row").iter() {
-        for a in 0..3 {
-            loads[j][a] += w * f[a];
-        }
-    }
-}
-
-/// Velocity at transfer rows `rows` from nodal values `v` (masters first).
-fn interpolate_rows(t: &Transfer, rows: &[usize], v: &[[f64; 3]]) -> Vec<[f64; 3]> {
-    rows.iter()
-        .map(|&i| {
-            let mut out = [0.0; 3];
-            for (j, &w) in t.w.outer_view(i).expect("row").iter() {
-                for a in 0..3 {
-                    out[a] += w * v[j][a];
-                }
-            }
-            out
-        })
-        .collect()
 }

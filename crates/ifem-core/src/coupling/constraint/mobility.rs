@@ -1,0 +1,139 @@
+//! The markers' mobility block `M̃ = W A⁻¹ Wᵀ + δ` of the rigid-cells constraint: built from
+//! batched Stokes solves with the fixed operator, factored, turned with the cells (the
+//! preconditioner of [`super::RigidConstraint`]), and the transfer's spread and interpolation at
+//! marker rows (eqs. 18–19).
+
+use nalgebra::{Cholesky, DMatrix, DVector, Dyn, Rotation3, Vector3};
+
+use ifem_fluid::StokesFlow;
+
+use super::MOBILITY_FLOOR;
+use crate::CoreError;
+use crate::transfer::Transfer;
+
+/// Columns per batched solve while a mobility block is built.
+const BATCH: usize = 32;
+
+/// The factored mobility block of a cell shape, in the orientation it was computed at, with the
+/// reference mobility m₀ it is scaled by.
+#[derive(Debug, Clone)]
+pub(super) struct Block {
+    /// The orientation of each cell it covers when it was computed.
+    pub(super) rotations: Vec<Rotation3<f64>>,
+    pub(super) factor: Cholesky<f64, Dyn>,
+    pub(super) m0: f64,
+    /// Built over every cell's markers at once (their hydrodynamic coupling included), or over
+    /// cell 0's and rotated into each cell.
+    pub(super) joint: bool,
+}
+
+impl Block {
+    /// `M̃⁻¹ r` on every cell's markers (segments of `3q`): each segment turned back by its
+    /// cell's rotation since the block was computed, solved, turned forward (`T M̃⁻¹ Tᵀ`). For
+    /// the joint block this carries the cells' coupling along when they turn together, as a
+    /// tumbling aggregate does; for the per-shape block it is the shape's block in each cell.
+    pub(super) fn solve(&self, now: &[Rotation3<f64>], q: usize, r: &[f64]) -> Vec<f64> {
+        let turn = |c: usize| now[c] * self.rotations[if self.joint { c } else { 0 }].inverse();
+        let mut out = Vec::with_capacity(r.len());
+        if self.joint {
+            let turns: Vec<_> = (0..now.len()).map(turn).collect();
+            let back = turned(&turns, q, r, true);
+            let s = self.factor.solve(&DVector::from_column_slice(&back));
+            out.extend(turned(&turns, q, s.as_slice(), false));
+        } else {
+            for c in 0..now.len() {
+                let seg = &r[c * 3 * q..(c + 1) * 3 * q];
+                let back = turned(&[turn(c)], q, seg, true);
+                let s = self.factor.solve(&DVector::from_column_slice(&back));
+                out.extend(turned(&[turn(c)], q, s.as_slice(), false));
+            }
+        }
+        out
+    }
+
+    /// Builds the block `M̃ / m₀ = W A⁻¹ Wᵀ / m₀ + ε` (dimensionless) of the markers at transfer
+    /// rows `rows` (cell 0's, or all cells' when `joint`; their `rotations`) and factors it, scaled
+    /// by the reference mobility `m0` (set from this block's mean self-mobility when unset).
+    pub(super) fn build(
+        m0: &mut Option<f64>,
+        flow: &StokesFlow,
+        t: &Transfer,
+        rows: &[usize],
+        rotations: Vec<Rotation3<f64>>,
+        joint: bool,
+        solves: &mut usize,
+    ) -> Result<Block, CoreError> {
+        let n_nodes = flow.disc.mesh.n_nodes();
+        let cols = 3 * rows.len();
+        let mut m = DMatrix::<f64>::zeros(cols, cols);
+        for start in (0..cols).step_by(BATCH) {
+            let k = BATCH.min(cols - start);
+            let mut loads = vec![[0.0; 3]; n_nodes * k];
+            for j in 0..k {
+                let (marker, a) = ((start + j) / 3, (start + j) % 3);
+                let mut unit = [0.0; 3];
+                unit[a] = 1.0;
+                add_spread(t, rows[marker], unit, &mut loads[j * n_nodes..(j + 1) * n_nodes]);
+            }
+            let v = flow.plain_response(&loads, k)?;
+            *solves += k;
+            for j in 0..k {
+                let wv = interpolate_rows(t, rows, &v[j * n_nodes..(j + 1) * n_nodes]);
+                for (marker, val) in wv.iter().enumerate() {
+                    for a in 0..3 {
+                        m[(3 * marker + a, start + j)] = val[a];
+                    }
+                }
+            }
+        }
+        let m0 = *m0.get_or_insert_with(|| m.diagonal().mean());
+        let mut s = (&m + m.transpose()) * (0.5 / m0);
+        for i in 0..cols {
+            s[(i, i)] += MOBILITY_FLOOR;
+        }
+        let factor = Cholesky::new(s).ok_or_else(|| {
+            CoreError::invalid(
+                "time.marker_spacing",
+                "the markers' mobility is not positive definite: markers too close for the fluid mesh",
+            )
+        })?;
+        Ok(Block { rotations, factor, m0, joint })
+    }
+}
+
+/// Marker values `r` (segments of `3q`, one per turn) rotated marker by marker by `turns`
+/// (`back`: by their inverses).
+fn turned(turns: &[Rotation3<f64>], q: usize, r: &[f64], back: bool) -> Vec<f64> {
+    let mut out = vec![0.0; r.len()];
+    for (m, chunk) in r.chunks(3).enumerate() {
+        let turn = &turns[m / q];
+        let v = Vector3::new(chunk[0], chunk[1], chunk[2]);
+        let w = if back { turn.inverse() * v } else { turn * v };
+        out[3 * m..3 * m + 3].copy_from_slice(w.as_slice());
+    }
+    out
+}
+
+/// Adds the force `f` (pN) of transfer row `row` to the nodal loads `loads` (eq. 19).
+pub(super) fn add_spread(t: &Transfer, row: usize, f: [f64; 3], loads: &mut [[f64; 3]]) {
+    for (j, &w) in t.w.outer_view(row).expect("row").iter() {
+        for a in 0..3 {
+            loads[j][a] += w * f[a];
+        }
+    }
+}
+
+/// Velocity at transfer rows `rows` from nodal values `v` (masters first).
+pub(super) fn interpolate_rows(t: &Transfer, rows: &[usize], v: &[[f64; 3]]) -> Vec<[f64; 3]> {
+    rows.iter()
+        .map(|&i| {
+            let mut out = [0.0; 3];
+            for (j, &w) in t.w.outer_view(i).expect("row").iter() {
+                for a in 0..3 {
+                    out[a] += w * v[j][a];
+                }
+            }
+            out
+        })
+        .collect()
+}
