@@ -9,6 +9,7 @@ use std::collections::HashMap;
 use crate::FluidError;
 use crate::bc::{BoundaryConditions, PressureReference};
 use crate::mesh::Mesh;
+use ifem_linalg::CsMat;
 
 /// Unknowns per node: three velocity components and the pressure.
 pub const NDOF: usize = 4;
@@ -134,6 +135,27 @@ impl DofMap {
             }
         }
         Ok(Self { master, dofs, fixed_values, fixed_owner, n_free, pressure_node })
+    }
+
+    /// A fill-reducing elimination order for the direct factorization of operator `k` on these
+    /// unknowns: nested dissection of the mesh ([`ifem_linalg::ordering`]); unknowns beyond the
+    /// free ones (a tie's rigid-body unknowns) last.
+    pub fn elimination_order(&self, k: &CsMat<f64>, mesh: &Mesh) -> Result<Vec<usize>, FluidError> {
+        let nodes = self.free_nodes();
+        let point: Vec<Option<usize>> = (0..k.rows()).map(|i| nodes.get(i).copied()).collect();
+        Ok(ifem_linalg::ordering::nested_dissection(k, &point, &mesh.nodes)?)
+    }
+
+    /// The master node of every free unknown.
+    pub fn free_nodes(&self) -> Vec<usize> {
+        let mut out = vec![0; self.n_free];
+        for (k, d) in self.dofs.iter().enumerate() {
+            match d {
+                Dof::Free(i) if self.master[k / NDOF] == k / NDOF && *i < self.n_free => out[*i] = k / NDOF,
+                _ => {}
+            }
+        }
+        out
     }
 
     /// The unknown of component `c` at node `node` (periodic images resolved).

@@ -5,7 +5,9 @@
 //! The direct path uses LDLᵀ (no pivoting) when the operator is symmetric quasi-definite
 //! (steady Stokes with the pressure pinned or an outlet; Vanderbei 1995) and LU otherwise.
 
-use ifem_linalg::{CsMat, DirectSolver, Fgmres, GmresOptions, Ilu0, Preconditioner, fgmres};
+use ifem_linalg::{
+    CsMat, DirectOptions, DirectSolver, FactorKind, Fgmres, GmresOptions, Ilu0, Preconditioner, fgmres,
+};
 
 use crate::block_preconditioner::BlockPreconditioner;
 use crate::deflation::{Deflation, RigidGroup};
@@ -150,7 +152,12 @@ impl LinearSolver {
             SolverKind::Auto => k.rows() <= opts.direct_max_unknowns,
         };
         if direct {
-            let d = if symmetric { DirectSolver::ldlt(k)? } else { DirectSolver::lu(k)? };
+            let d = if symmetric {
+                let ordering = Some(ctx.dofs.elimination_order(k, ctx.mesh)?);
+                DirectSolver::new(k, FactorKind::Ldlt, DirectOptions { ordering, ..Default::default() })?
+            } else {
+                DirectSolver::lu(k)?
+            };
             Ok(LinearSolver::Direct(d))
         } else {
             let prec = if opts.kind == SolverKind::IterativeIlu0 {

@@ -38,6 +38,7 @@ pub mod error;
 pub mod ilu0;
 pub mod krylov;
 pub mod model;
+pub mod ordering;
 
 pub use amg::{Amg, AmgOptions};
 pub use csr::{

@@ -217,9 +217,14 @@ impl StokesFlow {
             }
             _ => {
                 let kind = if self.physics.dt.is_none() { FactorKind::Ldlt } else { FactorKind::Lu };
+                let ordering = match kind {
+                    FactorKind::Ldlt => Some(self.disc.dofs.elimination_order(&matrix, &self.disc.mesh)?),
+                    FactorKind::Lu => None,
+                };
                 let opts = DirectOptions {
                     probe_residual_tol: TIED_PROBE_TOL,
                     probe_refinement_steps: TIED_REFINEMENT_STEPS,
+                    ordering,
                     ..Default::default()
                 };
                 ifem_linalg::DirectSolver::new(&matrix, kind, opts)?

@@ -41,6 +41,7 @@ use crate::csr::{as_faer_csc_transpose, check_symmetric, pattern_fingerprint};
 use crate::error::{LinalgError, Result};
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
+use faer::perm::PermRef;
 use faer::sparse::linalg::cholesky::{
     CholeskySymbolicParams, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
     factorize_symbolic_cholesky,
@@ -88,6 +89,9 @@ pub struct DirectOptions {
     /// Refinement steps the probe solve may take before its residual is judged (default 2;
     /// more for operators whose contrast costs the factorization digits).
     pub probe_refinement_steps: usize,
+    /// LDLᵀ: the elimination order (new position → original unknown), e.g. from
+    /// [`crate::ordering::nested_dissection`]; `None`: faer's approximate minimum degree.
+    pub ordering: Option<Vec<usize>>,
 }
 
 impl Default for DirectOptions {
@@ -100,6 +104,7 @@ impl Default for DirectOptions {
             probe_residual_tol: 1e-6,
             supernodal: None,
             probe_refinement_steps: 2,
+            ordering: None,
         }
     }
 }
@@ -230,6 +235,16 @@ impl DirectSolver {
         let n = square(a)?;
         let view = as_faer_csc_transpose(a)?;
         let fingerprint = pattern_fingerprint(a)?;
+        if let Some(order) = &opts.ordering {
+            let mut seen = vec![false; n];
+            let valid =
+                order.len() == n && order.iter().all(|&i| i < n && !std::mem::replace(&mut seen[i], true));
+            if !valid {
+                return Err(LinalgError::InvalidOption(
+                    "ordering: not a permutation of the matrix's unknowns",
+                ));
+            }
+        }
         let par = opts.par();
         let threshold = opts.threshold();
         let (inner, solve_req) = guard("faer symbolic analysis", || match kind {
@@ -238,12 +253,16 @@ impl DirectSolver {
                     supernodal_flop_ratio_threshold: threshold,
                     ..Default::default()
                 };
-                let symbolic = factorize_symbolic_cholesky(
-                    view.symbolic(),
-                    Side::Lower,
-                    SymmetricOrdering::Amd,
-                    params,
-                )?;
+                let inverse = opts.ordering.as_ref().map(|fwd| {
+                    let mut inv = vec![0; fwd.len()];
+                    fwd.iter().enumerate().for_each(|(new, &old)| inv[old] = new);
+                    inv
+                });
+                let ordering = match (&opts.ordering, &inverse) {
+                    (Some(fwd), Some(inv)) => SymmetricOrdering::Custom(PermRef::new_checked(fwd, inv, n)),
+                    _ => SymmetricOrdering::Amd,
+                };
+                let symbolic = factorize_symbolic_cholesky(view.symbolic(), Side::Lower, ordering, params)?;
                 let mut values = Vec::new();
                 values.try_reserve_exact(symbolic.len_val()).map_err(|_| LinalgError::OutOfMemory)?;
                 values.resize(symbolic.len_val(), 0.0);
@@ -260,12 +279,17 @@ impl DirectSolver {
                 Ok((Inner::Lu { symbolic, numeric: NumericLu::new() }, req))
             }
         })?;
-        let stats = FactorStats {
+        let mut stats = FactorStats {
             n,
             matrix_nnz: a.nnz(),
             solve_scratch_bytes: solve_req.size_bytes(),
             ..Default::default()
         };
+        if let Inner::Ldlt { symbolic, .. } = &inner {
+            stats.factor_nnz = Some(symbolic.len_val());
+            stats.factor_bytes = Some(ldlt_bytes(symbolic));
+            stats.supernodal = Some(matches!(symbolic.raw(), SymbolicCholeskyRaw::Supernodal(_)));
+        }
         Ok(Self {
             kind,
             opts,
@@ -329,9 +353,6 @@ impl DirectSolver {
                     Ok(())
                 })?;
                 let piv = ldlt_pivots(symbolic, values);
-                stats.factor_nnz = Some(symbolic.len_val());
-                stats.factor_bytes = Some(ldlt_bytes(symbolic));
-                stats.supernodal = Some(matches!(symbolic.raw(), SymbolicCholeskyRaw::Supernodal(_)));
                 stats.positive_pivots = Some(piv.positive);
                 stats.negative_pivots = Some(piv.negative);
                 stats.min_abs_pivot = Some(piv.min_abs);

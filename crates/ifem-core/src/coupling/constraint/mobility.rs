@@ -63,28 +63,21 @@ impl Block {
         joint: bool,
         solves: &mut usize,
     ) -> Result<Block, CoreError> {
-        let n_nodes = flow.disc.mesh.n_nodes();
         let cols = 3 * rows.len();
         let mut m = DMatrix::<f64>::zeros(cols, cols);
         for start in (0..cols).step_by(BATCH) {
             let k = BATCH.min(cols - start);
-            let mut loads = vec![[0.0; 3]; n_nodes * k];
-            for j in 0..k {
-                let (marker, a) = ((start + j) / 3, (start + j) % 3);
-                let mut unit = [0.0; 3];
-                unit[a] = 1.0;
-                add_spread(t, rows[marker], unit, &mut loads[j * n_nodes..(j + 1) * n_nodes]);
+            let units: Vec<Vec<f64>> = (start..start + k)
+                .map(|j| {
+                    let mut e = vec![0.0; cols];
+                    e[j] = 1.0;
+                    e
+                })
+                .collect();
+            for (j, v) in responses(flow, t, rows, &units)?.iter().enumerate() {
+                m.set_column(start + j, &DVector::from_column_slice(v));
             }
-            let v = flow.plain_response(&loads, k)?;
             *solves += k;
-            for j in 0..k {
-                let wv = interpolate_rows(t, rows, &v[j * n_nodes..(j + 1) * n_nodes]);
-                for (marker, val) in wv.iter().enumerate() {
-                    for a in 0..3 {
-                        m[(3 * marker + a, start + j)] = val[a];
-                    }
-                }
-            }
         }
         let m0 = *m0.get_or_insert_with(|| m.diagonal().mean());
         let mut s = (&m + m.transpose()) * (0.5 / m0);
@@ -112,6 +105,34 @@ fn turned(turns: &[Rotation3<f64>], q: usize, r: &[f64], back: bool) -> Vec<f64>
         out[3 * m..3 * m + 3].copy_from_slice(w.as_slice());
     }
     out
+}
+
+/// `W A⁻¹ Wᵀ f` for each of `forces` (pN, three per transfer row of `rows`, marker after marker):
+/// the velocities (µm/s) the markers' forces give at the markers, batched Stokes solves with the
+/// fixed operator, `BATCH` at a time.
+pub(super) fn responses(
+    flow: &StokesFlow,
+    t: &Transfer,
+    rows: &[usize],
+    forces: &[Vec<f64>],
+) -> Result<Vec<Vec<f64>>, CoreError> {
+    let n_nodes = flow.disc.mesh.n_nodes();
+    let mut out = Vec::with_capacity(forces.len());
+    for batch in forces.chunks(BATCH) {
+        let mut loads = vec![[0.0; 3]; n_nodes * batch.len()];
+        for (j, f) in batch.iter().enumerate() {
+            let set = &mut loads[j * n_nodes..(j + 1) * n_nodes];
+            for (m, &row) in rows.iter().enumerate() {
+                add_spread(t, row, [f[3 * m], f[3 * m + 1], f[3 * m + 2]], set);
+            }
+        }
+        let v = flow.plain_response(&loads, batch.len())?;
+        for j in 0..batch.len() {
+            let wv = interpolate_rows(t, rows, &v[j * n_nodes..(j + 1) * n_nodes]);
+            out.push(wv.into_iter().flatten().collect());
+        }
+    }
+    Ok(out)
 }
 
 /// Adds the force `f` (pN) of transfer row `row` to the nodal loads `loads` (eq. 19).
