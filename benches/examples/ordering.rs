@@ -2,7 +2,7 @@
 //! geometric nested dissection of `ifem_linalg::ordering`, on a scene's cell-free operator.
 //!
 //! ```text
-//! cargo run --release -p ifem-benches --example ordering -- [scene.toml] [--numeric]
+//! cargo run --release -p ifem-benches --example ordering -- [scene.toml] [--numeric] [--skip-amd] [--elements NX,NY,NZ]
 //! ```
 //!
 //! Prints, per order, the symbolic analysis time, the factor's entries and bytes, and with
@@ -22,11 +22,23 @@ const DEFAULT_SCENE: &str = include_str!("../../apps/shear-app/scenes/default.to
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let numeric = args.iter().any(|a| a == "--numeric");
-    let text = match args.iter().find(|a| !a.starts_with("--")) {
-        Some(p) => std::fs::read_to_string(p).expect("scene file"),
+    let skip_amd = args.iter().any(|a| a == "--skip-amd");
+    let elements = args.iter().position(|a| a == "--elements").map(|i| {
+        let v: Vec<usize> = args[i + 1].split(',').map(|x| x.parse().expect("--elements NX,NY,NZ")).collect();
+        [v[0], v[1], v[2]]
+    });
+    let text = match args
+        .iter()
+        .enumerate()
+        .find(|(i, a)| !a.starts_with("--") && (*i == 0 || args[i - 1] != "--elements"))
+    {
+        Some((_, p)) => std::fs::read_to_string(p).expect("scene file"),
         None => DEFAULT_SCENE.to_string(),
     };
-    let scene = Scene::from_toml(&text).expect("scene");
+    let mut scene = Scene::from_toml(&text).expect("scene");
+    if let Some(e) = elements {
+        scene.domain_mut().expect("--elements needs a sheared-box scene").elements = e;
+    }
     // the iterative solver, so that the set-up does not factor
     let solver = SolverOptions { kind: SolverKind::Iterative, ..Default::default() };
     let run = Run::new(scene, None, &solver).expect("run set-up");
@@ -41,6 +53,9 @@ fn main() {
     let b: Vec<f64> = (0..a.rows()).map(|i| ((i * 7919) % 1000) as f64 / 1000.0 - 0.5).collect();
     let mut answers = Vec::new();
     for (name, ordering) in [("AMD", None), ("nested dissection", Some(nd))] {
+        if skip_amd && ordering.is_none() {
+            continue;
+        }
         let opts = DirectOptions { ordering, ..Default::default() };
         let t0 = Instant::now();
         let mut d = DirectSolver::analyze(a, FactorKind::Ldlt, opts).expect("symbolic");

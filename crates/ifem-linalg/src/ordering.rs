@@ -7,9 +7,9 @@
 //! Numer. Anal. 10, 1973; the coordinate-bisection variant of e.g. Heath & Raghavan, SIAM J.
 //! Matrix Anal. Appl. 16, 1995). Each level tries every axis and keeps the smallest separator,
 //! so graded, anisotropic and periodic meshes (where a cut also crosses the periodic seam) choose
-//! their cut by what it costs. On a 3D grid of N points the factor then has O(N^{4/3}) entries
-//! against the O(N^{1.5}) or so an approximate minimum degree order leaves on these meshes
-//! (measured in `benches/RESULTS.md`).
+//! their cut by what it costs. On a 3D grid of N points the factor then has O(N^{4/3}) entries;
+//! on the fluid's box meshes (5.6k → 88k nodes) measured N^1.4 against faer's approximate minimum
+//! degree's N^1.55, half the memory at 88k nodes (`benches/RESULTS.md`).
 //!
 //! Unknowns of one point stay together; unknowns without a point (e.g. rigid-body unknowns
 //! coupled to many others) are eliminated last.
