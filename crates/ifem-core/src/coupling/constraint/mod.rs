@@ -49,7 +49,7 @@ mod mobility;
 pub use markers::select_markers;
 
 use markers::extents_near;
-use mobility::{Block, add_spread, interpolate_rows};
+use mobility::{Block, add_spread, interpolate_rows, responses};
 
 use super::body_step::{self, Loads, NoMovement};
 use crate::CoreError;
@@ -415,23 +415,17 @@ impl RigidConstraint {
             )
             .into());
         }
-        let n_nodes = flow.disc.mesh.n_nodes();
+        let all_rows: Vec<usize> = frames.iter().flat_map(|f| f.rows.iter().copied()).collect();
         let products = Cell::new(0usize);
         let failure: RefCell<Option<CoreError>> = RefCell::new(None);
         let op = FnOperator::new(size, |x: &[f64], y: &mut [f64]| {
             products.set(products.get() + 1);
             // fluid: M λ = W A⁻¹ Wᵀ λ, λ = x/m₀
-            let mut loads = vec![[0.0; 3]; n_nodes];
-            for (c, fr) in frames.iter().enumerate() {
-                for (m, &row) in fr.rows.iter().enumerate() {
-                    let l = &x[c * 3 * q + 3 * m..c * 3 * q + 3 * m + 3];
-                    add_spread(t, row, [l[0] / m0, l[1] / m0, l[2] / m0], &mut loads);
-                }
-            }
-            let v = match flow.plain_response(&loads, 1) {
-                Ok(v) => v,
+            let lam: Vec<f64> = x[..lam_len].iter().map(|l| l / m0).collect();
+            let wv = match responses(flow, t, &all_rows, &[lam]) {
+                Ok(mut v) => v.remove(0),
                 Err(e) => {
-                    failure.borrow_mut().get_or_insert(e.into());
+                    failure.borrow_mut().get_or_insert(e);
                     y.fill(f64::NAN);
                     return;
                 }
@@ -439,11 +433,11 @@ impl RigidConstraint {
             for (c, fr) in frames.iter().enumerate() {
                 let lam = &x[c * 3 * q..(c + 1) * 3 * q];
                 let u = &x[lam_len + 6 * c..lam_len + 6 * c + 6];
-                let wv = interpolate_rows(t, &fr.rows, &v);
                 for m in 0..q {
                     let rig = fr.rigid(m, u);
                     for a in 0..3 {
-                        y[c * 3 * q + 3 * m + a] = wv[m][a] + MOBILITY_FLOOR * lam[3 * m + a] - rig[a];
+                        let i = c * 3 * q + 3 * m + a;
+                        y[i] = wv[i] + MOBILITY_FLOOR * lam[3 * m + a] - rig[a];
                     }
                 }
                 let red = fr.reduce(lam);
