@@ -6,7 +6,8 @@
 //! (steady Stokes with the pressure pinned or an outlet; Vanderbei 1995) and LU otherwise.
 
 use ifem_linalg::{
-    CsMat, DirectOptions, DirectSolver, FactorKind, Fgmres, GmresOptions, Ilu0, Preconditioner, fgmres,
+    CsMat, DirectOptions, DirectSolver, FactorKind, Fgmres, GmresOptions, Ilu0, LinalgError, Preconditioner,
+    fgmres,
 };
 
 use crate::block_preconditioner::BlockPreconditioner;
@@ -20,7 +21,8 @@ use crate::FluidError;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum SolverKind {
-    /// Direct below [`SolverOptions::direct_max_unknowns`], iterative above.
+    /// Direct below [`SolverOptions::direct_max_unknowns`] when the factor fits in the memory
+    /// available ([`ifem_linalg::DirectSolver::check_memory`]), iterative otherwise.
     #[default]
     Auto,
     /// Sparse direct factorization, kept while the operator is unchanged.
@@ -151,13 +153,23 @@ impl LinearSolver {
             SolverKind::Iterative | SolverKind::IterativeIlu0 => false,
             SolverKind::Auto => k.rows() <= opts.direct_max_unknowns,
         };
-        if direct {
+        let factored = if direct {
             let d = if symmetric {
                 let ordering = Some(ctx.dofs.elimination_order(k, ctx.mesh)?);
-                DirectSolver::new(k, FactorKind::Ldlt, DirectOptions { ordering, ..Default::default() })?
+                DirectSolver::new(k, FactorKind::Ldlt, DirectOptions { ordering, ..Default::default() })
             } else {
-                DirectSolver::lu(k)?
+                DirectSolver::lu(k)
             };
+            match d {
+                Ok(d) => Some(d),
+                // auto: a factor that does not fit in memory falls back to the iterative path
+                Err(LinalgError::FactorTooLarge { .. }) if opts.kind == SolverKind::Auto => None,
+                Err(e) => return Err(e.into()),
+            }
+        } else {
+            None
+        };
+        if let Some(d) = factored {
             Ok(LinearSolver::Direct(d))
         } else {
             let prec = if opts.kind == SolverKind::IterativeIlu0 {

@@ -105,6 +105,18 @@ pub enum LinalgError {
     /// A memory allocation failed.
     #[error("out of memory")]
     OutOfMemory,
+    /// The factor a symbolic analysis found would not fit in the memory the system has
+    /// available (checked before the numeric factorization allocates it).
+    #[error(
+        "the direct factor needs {:.2} GB but {:.2} GB of memory are available (at most {:.0} % of it is used): use the iterative solver",
+        *needed as f64 / 1e9, *available as f64 / 1e9, 100.0 * crate::direct::MEMORY_SHARE
+    )]
+    FactorTooLarge {
+        /// bytes of the factor
+        needed: u64,
+        /// bytes available (`MemAvailable` of `/proc/meminfo`)
+        available: u64,
+    },
     /// An index did not fit the index type.
     #[error("index overflow")]
     IndexOverflow,

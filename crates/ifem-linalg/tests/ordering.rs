@@ -1,5 +1,6 @@
-//! Nested dissection against faer's approximate minimum degree: same solution, less fill on 3D
-//! grids (the fluid's meshes), and bad orders refused.
+//! Nested dissection against faer's approximate minimum degree (same solution, less fill on 3D
+//! grids like the fluid's meshes, bad orders refused), and the memory check of a factor judged
+//! from the same symbolic analysis.
 
 use ifem_linalg::ordering::nested_dissection;
 use ifem_linalg::{DirectOptions, DirectSolver, FactorKind, LinalgError, model};
@@ -59,4 +60,30 @@ fn an_order_that_is_not_a_permutation_is_refused() {
         );
         assert!(matches!(r, Err(LinalgError::InvalidOption(_))), "{:?}", r.err());
     }
+}
+
+#[test]
+fn a_factor_larger_than_the_memory_available_is_refused_before_it_is_allocated() {
+    let sp = model::stokes_saddle_point(8, 0.1, true);
+    let d = DirectSolver::analyze(&sp.matrix, FactorKind::Ldlt, DirectOptions::default()).unwrap();
+    let bytes = d.stats().factor_bytes.unwrap() as u64;
+    assert!(bytes > 0);
+    match d.check_memory_within(Some(bytes)) {
+        Err(LinalgError::FactorTooLarge { needed, available }) => {
+            assert_eq!((needed, available), (bytes, bytes));
+            let text = LinalgError::FactorTooLarge { needed, available }.to_string();
+            assert!(text.contains("iterative"), "{text}");
+        }
+        other => panic!("a factor as large as the memory was accepted: {other:?}"),
+    }
+    d.check_memory_within(Some(2 * bytes)).unwrap();
+    d.check_memory_within(None).unwrap();
+    // this machine has room for it: the symbolic analysis did not allocate the factor, the
+    // numeric factorization does
+    let mut d = d;
+    d.check_memory().unwrap();
+    d.refactor(&sp.matrix).unwrap();
+    let mut x = vec![1.0; sp.matrix.rows()];
+    d.solve_in_place(&mut x).unwrap();
+    assert!(x.iter().all(|v| v.is_finite()));
 }

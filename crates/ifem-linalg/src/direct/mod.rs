@@ -196,6 +196,18 @@ fn guard<T>(what: &'static str, f: impl FnOnce() -> Result<T>) -> Result<T> {
     }
 }
 
+/// Largest share of the available memory a factor may take ([`DirectSolver::check_memory`]).
+pub const MEMORY_SHARE: f64 = 0.75;
+
+/// Memory the system can still give (bytes): `MemAvailable` of `/proc/meminfo`; `None` where
+/// that is not known (not Linux).
+pub fn available_memory() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024)
+}
+
 fn alloc(req: StackReq) -> Result<MemBuffer> {
     MemBuffer::try_new(req).map_err(|_| LinalgError::OutOfMemory)
 }
@@ -211,10 +223,11 @@ fn square(a: &CsMat<f64>) -> Result<usize> {
 }
 
 impl DirectSolver {
-    /// Symbolic analysis (ordering, elimination tree, factor structure) and the first
-    /// numeric factorization.
+    /// Symbolic analysis (ordering, elimination tree, factor structure), the memory check
+    /// ([`DirectSolver::check_memory`]) and the first numeric factorization.
     pub fn new(a: &CsMat<f64>, kind: FactorKind, opts: DirectOptions) -> Result<Self> {
         let mut s = Self::analyze(a, kind, opts)?;
+        s.check_memory()?;
         s.refactor(a)?;
         Ok(s)
     }
@@ -263,9 +276,9 @@ impl DirectSolver {
                     _ => SymmetricOrdering::Amd,
                 };
                 let symbolic = factorize_symbolic_cholesky(view.symbolic(), Side::Lower, ordering, params)?;
-                let mut values = Vec::new();
-                values.try_reserve_exact(symbolic.len_val()).map_err(|_| LinalgError::OutOfMemory)?;
-                values.resize(symbolic.len_val(), 0.0);
+                // the factor's values are allocated by the first numeric factorization, so that
+                // its size can be judged (FactorStats::factor_bytes) before it is paid for
+                let values = Vec::new();
                 let req = symbolic.solve_in_place_scratch::<f64>(1, par);
                 Ok((Inner::Ldlt { symbolic, values }, req))
             }
@@ -302,6 +315,24 @@ impl DirectSolver {
         })
     }
 
+    /// After [`DirectSolver::analyze`]: [`LinalgError::FactorTooLarge`] when the LDLᵀ factor
+    /// would take more than [`MEMORY_SHARE`] of the memory available now (LU, whose size
+    /// faer does not report, and systems that do not say, pass).
+    pub fn check_memory(&self) -> Result<()> {
+        self.check_memory_within(available_memory())
+    }
+
+    /// [`DirectSolver::check_memory`] against `available` bytes (`None`: unknown, passes).
+    pub fn check_memory_within(&self, available: Option<u64>) -> Result<()> {
+        let needed = self.stats.factor_bytes.map(|b| b as u64);
+        match (needed, available) {
+            (Some(needed), Some(available)) if needed as f64 > MEMORY_SHARE * available as f64 => {
+                Err(LinalgError::FactorTooLarge { needed, available })
+            }
+            _ => Ok(()),
+        }
+    }
+
     /// Numeric factorization of `a`, which must have the pattern given to
     /// [`DirectSolver::analyze`] / [`DirectSolver::new`]; the symbolic part is reused.
     /// On error the solver is left unfactored (solves return an error).
@@ -323,6 +354,10 @@ impl DirectSolver {
         match &mut self.inner {
             Inner::Ldlt { symbolic, values } => {
                 let symbolic = &*symbolic;
+                if values.len() != symbolic.len_val() {
+                    values.try_reserve_exact(symbolic.len_val()).map_err(|_| LinalgError::OutOfMemory)?;
+                    values.resize(symbolic.len_val(), 0.0);
+                }
                 guard("faer LDLT factorization", || {
                     let req = symbolic.factorize_numeric_ldlt_scratch::<f64>(par, Default::default());
                     let mut mem = alloc(req)?;
