@@ -11,8 +11,10 @@ use super::MOBILITY_FLOOR;
 use crate::CoreError;
 use crate::transfer::Transfer;
 
-/// Columns per batched solve while a mobility block is built.
-const BATCH: usize = 32;
+/// Columns per batched solve while a mobility block is built (64: the default rouleau's first
+/// step, its block of 1,077 columns, 7.0 s against 8.6 s at 32; the whole scene 62 against 67 s,
+/// 2026-12-17).
+const BATCH: usize = 64;
 
 /// The factored mobility block of a cell shape, in the orientation it was computed at, with the
 /// reference mobility m₀ it is scaled by.
