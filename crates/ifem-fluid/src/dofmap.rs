@@ -150,8 +150,9 @@ impl DofMap {
     pub fn free_nodes(&self) -> Vec<usize> {
         let mut out = vec![0; self.n_free];
         for (k, d) in self.dofs.iter().enumerate() {
+            // periodic images keep a placeholder; only masters number their unknowns
             match d {
-                Dof::Free(i) if self.master[k / NDOF] == k / NDOF && *i < self.n_free => out[*i] = k / NDOF,
+                Dof::Free(i) if self.master[k / NDOF] == k / NDOF => out[*i] = k / NDOF,
                 _ => {}
             }
         }

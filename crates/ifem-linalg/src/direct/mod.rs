@@ -208,6 +208,21 @@ pub fn available_memory() -> Option<u64> {
     Some(kib * 1024)
 }
 
+/// The inverse (original unknown → new position) of `order` when it permutes `0..n`.
+fn inverse_permutation(order: &[usize], n: usize) -> Option<Vec<usize>> {
+    if order.len() != n {
+        return None;
+    }
+    let mut inv = vec![usize::MAX; n];
+    for (new, &old) in order.iter().enumerate() {
+        if old >= n || inv[old] != usize::MAX {
+            return None;
+        }
+        inv[old] = new;
+    }
+    Some(inv)
+}
+
 fn alloc(req: StackReq) -> Result<MemBuffer> {
     MemBuffer::try_new(req).map_err(|_| LinalgError::OutOfMemory)
 }
@@ -248,16 +263,13 @@ impl DirectSolver {
         let n = square(a)?;
         let view = as_faer_csc_transpose(a)?;
         let fingerprint = pattern_fingerprint(a)?;
-        if let Some(order) = &opts.ordering {
-            let mut seen = vec![false; n];
-            let valid =
-                order.len() == n && order.iter().all(|&i| i < n && !std::mem::replace(&mut seen[i], true));
-            if !valid {
-                return Err(LinalgError::InvalidOption(
+        let inverse =
+            match &opts.ordering {
+                Some(order) => Some(inverse_permutation(order, n).ok_or(LinalgError::InvalidOption(
                     "ordering: not a permutation of the matrix's unknowns",
-                ));
-            }
-        }
+                ))?),
+                None => None,
+            };
         let par = opts.par();
         let threshold = opts.threshold();
         let (inner, solve_req) = guard("faer symbolic analysis", || match kind {
@@ -266,11 +278,6 @@ impl DirectSolver {
                     supernodal_flop_ratio_threshold: threshold,
                     ..Default::default()
                 };
-                let inverse = opts.ordering.as_ref().map(|fwd| {
-                    let mut inv = vec![0; fwd.len()];
-                    fwd.iter().enumerate().for_each(|(new, &old)| inv[old] = new);
-                    inv
-                });
                 let ordering = match (&opts.ordering, &inverse) {
                     (Some(fwd), Some(inv)) => SymmetricOrdering::Custom(PermRef::new_checked(fwd, inv, n)),
                     _ => SymmetricOrdering::Amd,

@@ -125,7 +125,11 @@ pub(super) fn responses(
         for (j, f) in batch.iter().enumerate() {
             let set = &mut loads[j * n_nodes..(j + 1) * n_nodes];
             for (m, &row) in rows.iter().enumerate() {
-                add_spread(t, row, [f[3 * m], f[3 * m + 1], f[3 * m + 2]], set);
+                let fm = [f[3 * m], f[3 * m + 1], f[3 * m + 2]];
+                // a block's unit columns load one marker each
+                if fm != [0.0; 3] {
+                    add_spread(t, row, fm, set);
+                }
             }
         }
         let v = flow.plain_response(&loads, batch.len())?;
