@@ -2,8 +2,11 @@
 //! geometric nested dissection of `ifem_linalg::ordering`, on a scene's cell-free operator.
 //!
 //! ```text
-//! cargo run --release -p ifem-benches --example ordering -- [scene.toml] [--numeric] [--skip-amd] [--elements NX,NY,NZ]
+//! cargo run --release -p ifem-benches --example ordering -- [scene.toml] [--numeric] [--skip-amd] [--elements NX,NY,NZ] [--threads N]
 //! ```
+//!
+//! `--threads N` sets the factorization's and the solves' threads alike (0 = the rayon pool,
+//! 1 = sequential); without it the library's defaults (parallel factorization, sequential solves).
 //!
 //! Prints, per order, the symbolic analysis time, the factor's entries and bytes, and with
 //! `--numeric` the numeric factorization time, one single and one 32-column batched solve and
@@ -23,15 +26,15 @@ fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let numeric = args.iter().any(|a| a == "--numeric");
     let skip_amd = args.iter().any(|a| a == "--skip-amd");
+    let threads: Option<usize> =
+        args.iter().position(|a| a == "--threads").map(|i| args[i + 1].parse().expect("--threads N"));
     let elements = args.iter().position(|a| a == "--elements").map(|i| {
         let v: Vec<usize> = args[i + 1].split(',').map(|x| x.parse().expect("--elements NX,NY,NZ")).collect();
         [v[0], v[1], v[2]]
     });
-    let text = match args
-        .iter()
-        .enumerate()
-        .find(|(i, a)| !a.starts_with("--") && (*i == 0 || args[i - 1] != "--elements"))
-    {
+    let text = match args.iter().enumerate().find(|(i, a)| {
+        !a.starts_with("--") && (*i == 0 || !["--elements", "--threads"].contains(&args[i - 1].as_str()))
+    }) {
         Some((_, p)) => std::fs::read_to_string(p).expect("scene file"),
         None => DEFAULT_SCENE.to_string(),
     };
@@ -56,7 +59,10 @@ fn main() {
         if skip_amd && ordering.is_none() {
             continue;
         }
-        let opts = DirectOptions { ordering, ..Default::default() };
+        let mut opts = DirectOptions { ordering, ..Default::default() };
+        if let Some(t) = threads {
+            (opts.threads, opts.solve_threads) = (t, t);
+        }
         let t0 = Instant::now();
         let mut d = DirectSolver::analyze(a, FactorKind::Ldlt, opts).expect("symbolic");
         let symbolic = t0.elapsed().as_secs_f64();

@@ -66,8 +66,15 @@ pub enum FactorKind {
 /// Options of a [`DirectSolver`].
 #[derive(Debug, Clone)]
 pub struct DirectOptions {
-    /// Threads for faer: 0 = the rayon pool, 1 = sequential.
+    /// Threads of the symbolic and numeric factorizations: 0 = the rayon pool, 1 = sequential.
     pub threads: usize,
+    /// Threads of the triangular solves (same code). Default 1: on the 2-core Xeon faer's
+    /// parallel supernodal solve is slower than the sequential one, most of all in batches
+    /// (default mesh, 5,625 nodes: 7.4–7.6 against 14.8–19.9 ms per column of a 32-column
+    /// batch; 17,797 nodes: 32.7 against 57.5 ms per column, one right-hand side 235 against
+    /// 323 ms; the numeric factorization there 13.3 s sequential against 11.6 s parallel;
+    /// `benches/examples/ordering.rs` with `THREADS`, 2026-12-17).
+    pub solve_threads: usize,
     /// LDLᵀ: verify that the matrix is symmetric before factoring (faer reads only one
     /// triangle, so a nonsymmetric matrix would silently be factored as another one).
     pub check_symmetry: bool,
@@ -98,6 +105,7 @@ impl Default for DirectOptions {
     fn default() -> Self {
         Self {
             threads: 0,
+            solve_threads: 1,
             check_symmetry: true,
             symmetry_tol: 1e-12,
             pivot_rel_tol: 1e-13,
@@ -109,12 +117,20 @@ impl Default for DirectOptions {
     }
 }
 
+/// faer's parallelism for a thread count (0 = the rayon pool, 1 = sequential).
+fn par(threads: usize) -> Par {
+    match threads {
+        1 => Par::Seq,
+        t => Par::rayon(t),
+    }
+}
+
 impl DirectOptions {
     fn par(&self) -> Par {
-        match self.threads {
-            1 => Par::Seq,
-            t => Par::rayon(t),
-        }
+        par(self.threads)
+    }
+    fn solve_par(&self) -> Par {
+        par(self.solve_threads)
     }
     fn threshold(&self) -> SupernodalThreshold {
         match self.supernodal {

@@ -115,7 +115,7 @@ impl DirectSolver {
     }
 
     fn solve_req(&self, nrhs: usize) -> StackReq {
-        let par = self.opts.par();
+        let par = self.opts.solve_par();
         match &self.inner {
             Inner::Ldlt { symbolic, .. } => symbolic.solve_in_place_scratch::<f64>(nrhs, par),
             Inner::Lu { symbolic, .. } => symbolic.solve_transpose_in_place_scratch::<f64>(nrhs, par),
@@ -129,7 +129,7 @@ impl DirectSolver {
         if self.n == 0 {
             return Ok(());
         }
-        let par = self.opts.par();
+        let par = self.opts.solve_par();
         guard("faer triangular solve", || {
             let rhs = MatMut::from_column_major_slice_mut(&mut *b, self.n, nrhs);
             let stack = MemStack::new(mem);

@@ -66,8 +66,15 @@ const BATCH_GAIN: usize = 6;
 /// Most outer iterations of one step.
 const MAX_OUTER: usize = 400;
 
-/// Relative gradient to which the bodies' implicit step is solved.
-const BODY_TOL: f64 = 1e-6;
+/// Relative gradient to which the bodies' implicit step is solved. Its `U*` is only the point
+/// the loads are linearized about: the constrained solve that follows is one more Newton step
+/// with the exact resistance, which squares the error left here. Tighter does not pay: the
+/// loads are sums over particle pairs cut off at a finite range, not smooth to rounding, and at
+/// the bottom of an aggregation well Newton stalls at 1e-4–4e-3 (the rigid-cells rouleau at dt =
+/// 0.12 s, markers two elements apart: at 1e-6, 152–574 evaluations of the loads a step after
+/// the first, 1.9–8.4 s, the steps split into sub-steps; at 1e-3, 24–244, 0.3–2.7 s; markers one
+/// element apart: µ_eff 1.333135e-3 → 1.333132e-3; 2026-12-17).
+const BODY_TOL: f64 = 1e-3;
 
 /// The cells' loads when they move rigidly with `(V, Ω)` (µm/s, 1/s; one per cell) over the
 /// step from its start, with their stiffness when asked (all zero: the loads at the start).
