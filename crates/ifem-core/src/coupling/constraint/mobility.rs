@@ -11,10 +11,11 @@ use super::MOBILITY_FLOOR;
 use crate::CoreError;
 use crate::transfer::Transfer;
 
-/// Columns per batched solve while a mobility block is built (64: the default rouleau's first
-/// step, its block of 1,077 columns, 7.0 s against 8.6 s at 32; the whole scene 62 against 67 s,
-/// 2026-12-17).
-const BATCH: usize = 64;
+/// Columns per batched solve while a mobility block is built (128, with the sequential
+/// triangular solves: the default rouleau's first step, its block of 1,077 columns, 5.0–5.1 s of
+/// fluid against 6.2–6.5 s at 64 and 6.1–7.4 s at 256, 2026-12-17; at 32 against 64 with the
+/// parallel solves: 8.6 against 7.0 s).
+const BATCH: usize = 128;
 
 /// The factored mobility block of a cell shape, in the orientation it was computed at, with the
 /// reference mobility m₀ it is scaled by.
