@@ -1,4 +1,4 @@
-//! One coupled IFEM step (issue 4 item 9): the shear-app default scene (2 cells of 1744
+//! One coupled IFEM step (issue 4 item 9): the rouleau of `rouleau-tie.toml` (the shear-app default until it became rigid cells) (2 cells of 1744
 //! particles, semi-implicit coupling at dt = 20 ms) on fluid meshes of growing size.
 //!
 //! `cargo bench -p ifem-benches --bench coupled` — bench names `coupled/step/<NXxNYxNZ>`, the
@@ -31,7 +31,7 @@ use ifem_core::run::Run;
 use ifem_core::scene::Scene;
 use ifem_fluid::SolverOptions;
 
-const DEFAULT_SCENE: &str = include_str!("../../apps/shear-app/scenes/default.toml");
+const TIE_SCENE: &str = include_str!("../../apps/shear-app/scenes/rouleau-tie.toml");
 
 /// Steps taken before timing (step 0 carries the stability measurement).
 const WARM_UP_STEPS: usize = 3;
@@ -73,7 +73,7 @@ fn bench_form(c: &mut Criterion, group_name: &str, rigid: Option<f64>) {
     let mut group = c.benchmark_group(group_name);
     group.sample_size(10).measurement_time(Duration::from_secs(30)).sampling_mode(SamplingMode::Flat);
     for elements in meshes() {
-        let mut scene = Scene::from_toml(DEFAULT_SCENE).expect("default scene");
+        let mut scene = Scene::from_toml(TIE_SCENE).expect("default scene");
         scene.domain_mut().expect("the default scene is a sheared box").elements = elements;
         scene.time.stability_check_every = 1_000_000_000;
         if let Some(dt) = rigid {

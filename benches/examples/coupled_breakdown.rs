@@ -14,7 +14,7 @@
 //! each one a Stokes solve): a cheaper step 0 for timing the plain steps on a slow solver; the
 //! stability number it reports is then only a lower bound.
 //!
-//! Without a scene file the shear-app default scene is used. A watchdog stops the process (exit
+//! Without a scene file `apps/shear-app/scenes/rouleau-tie.toml` (the default rouleau with the tie) is used. A watchdog stops the process (exit
 //! code 3) when the resident set exceeds `--limit-gib` (default 20) or the run exceeds
 //! `--limit-min` minutes (default 40), after printing what it had measured.
 
@@ -30,7 +30,7 @@ use ifem_fluid::solver::LinearSolver;
 use ifem_fluid::{SolverKind, SolverOptions};
 use ifem_linalg::{DirectOptions, DirectSolver, FactorKind};
 
-const DEFAULT_SCENE: &str = include_str!("../../apps/shear-app/scenes/default.toml");
+const TIE_SCENE: &str = include_str!("../../apps/shear-app/scenes/rouleau-tie.toml");
 
 fn rss_mib() -> Option<f64> {
     let status = std::fs::read_to_string("/proc/self/status").ok()?;
@@ -127,7 +127,7 @@ fn main() {
             std::fs::read_to_string(p).unwrap_or_else(|e| usage(&format!("{}: {e}", p.display()))),
             p.display().to_string(),
         ),
-        None => (DEFAULT_SCENE.to_string(), "apps/shear-app/scenes/default.toml".into()),
+        None => (TIE_SCENE.to_string(), "apps/shear-app/scenes/rouleau-tie.toml".into()),
     };
     let mut scene = Scene::from_toml(&text).unwrap_or_else(|e| usage(&format!("{name}: {e}")));
     if let Some(e) = elements {

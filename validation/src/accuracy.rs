@@ -3,8 +3,9 @@
 //! seconds per step and peak memory.
 //!
 //! Every row runs in a child process (this binary with `--accuracy-case`), so that its peak
-//! resident set size (`VmHWM` of `/proc/self/status`) is its own. Base: shear-app's default scene
-//! (2-cell rouleau, coarse-grained aggregation, 3 1/s) for 0.2 s; the paper's Table 2 used ten
+//! resident set size (`VmHWM` of `/proc/self/status`) is its own. Base: shear-app's
+//! `rouleau-tie.toml` (the 2-cell rouleau held by the tie, its default until 2026-12-17;
+//! coarse-grained aggregation, 3 1/s) for 0.2 s; the paper's Table 2 used ten
 //! cells at 0.5 1/s, which the wall-clearance rule refuses on the coarse meshes here.
 
 use std::fmt::Write as _;
@@ -16,7 +17,7 @@ use ifem_core::scene::Scene;
 use ifem_fluid::SolverOptions;
 use serde::{Deserialize, Serialize};
 
-const SHEAR_SCENE: &str = include_str!("../../apps/shear-app/scenes/default.toml");
+const SHEAR_SCENE: &str = include_str!("../../apps/shear-app/scenes/rouleau-tie.toml");
 
 /// One knob setting.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

@@ -62,7 +62,9 @@ fn default_rouleau_is_more_viscous_than_plasma_and_keeps_its_volume() {
     let drift = v["max_volume_drift"].as_f64().unwrap();
     assert!(drift < 5e-3, "volume drift {drift}");
     assert_eq!(v["cells"], 2);
-    assert_eq!(v["steps"], 80);
+    assert_eq!(v["steps"], 14);
+    // rigid cells at markers: the fluid operator factored once for the whole run
+    assert_eq!(v["counters"]["factorizations"], 1);
     let ead = v["adhesion_energy_final"].as_f64().unwrap();
     assert!(ead < 0.0, "the rouleau is still bound at the end: {ead}");
     assert!(v["seconds_per_step"].as_f64().unwrap() > 0.0);
@@ -70,14 +72,15 @@ fn default_rouleau_is_more_viscous_than_plasma_and_keeps_its_volume() {
     let csv = std::fs::read_to_string(out_dir.join("observables.csv")).unwrap();
     let rows: Vec<&str> = csv.lines().filter(|l| !l.starts_with('#')).collect();
     assert!(rows[0].starts_with("step,time_s,mu_eff_pa_s,adhesion_energy_aj"), "{}", rows[0]);
-    assert_eq!(rows.len(), 81, "header + one row per step");
+    assert_eq!(rows.len(), 15, "header + one row per step");
     assert!(out_dir.join("summary.json").exists());
-    // ParaView: both collections list frames every 10 steps, each a readable .vtu of the right size
+    // ParaView: both collections list frames every 10 steps and the last, each a readable .vtu of
+    // the right size
     for (pvd, points) in [("fluid.pvd", v["mesh_nodes"].as_u64().unwrap() as usize), ("cells.pvd", 2 * 872)] {
         let text = std::fs::read_to_string(out_dir.join(pvd)).unwrap();
         let doc = roxmltree::Document::parse(&text).unwrap_or_else(|e| panic!("{pvd}: {e}"));
         let files: Vec<&str> = doc.descendants().filter_map(|n| n.attribute("file")).collect();
-        assert_eq!(files.len(), 8, "{pvd}: frames at steps 10, 20, ..., 80");
+        assert_eq!(files.len(), 2, "{pvd}: frames at steps 10 and 14");
         for f in files {
             let g = ifem_core::output::vtk::read_vtu(&std::fs::read_to_string(out_dir.join(f)).unwrap())
                 .unwrap_or_else(|e| panic!("{f}: {e}"));
@@ -86,7 +89,7 @@ fn default_rouleau_is_more_viscous_than_plasma_and_keeps_its_volume() {
     }
     // the final checkpoint and the two plots
     let ck = ifem_core::checkpoint::Checkpoint::read(&out_dir).unwrap();
-    assert!(ck.finished() && ck.sim.steps == 80);
+    assert!(ck.finished() && ck.sim.steps == 14);
     for png in ["mu_eff.png", "adhesion_energy.png"] {
         let bytes = std::fs::read(out_dir.join(png)).unwrap();
         assert!(bytes.starts_with(b"\x89PNG\r\n\x1a\n") && bytes.len() > 10_000, "{png}");
@@ -118,7 +121,7 @@ fn shipped_scenes_parse_and_place_their_cells() {
     }
     assert_eq!(
         n, 10,
-        "default, the rouleau with rigid cells, §3.1 adhered cell and rouleau, 6 cells × 3 rates, 10 cells × 3 rates"
+        "default (rigid cells), the rouleau with the tie, §3.1 adhered cell and rouleau, 6 cells × 3 rates, 10 cells × 3 rates"
     );
 }
 

@@ -12,13 +12,26 @@ use std::time::{Duration, Instant};
 
 use ifem_core::checkpoint::Checkpoint;
 
-/// The default rouleau on a coarse mesh: 40 steps of ~0.2 s, a checkpoint every step.
+/// The rouleau held by the tie on a coarse mesh: 40 steps of ~0.2 s, a checkpoint every step.
 fn scene(dir: &Path) -> PathBuf {
-    let text = include_str!("../scenes/default.toml")
+    let text = include_str!("../scenes/rouleau-tie.toml")
         .replace("elements = [24, 24, 8]", "elements = [16, 16, 6]")
         .replace("end_s = 1.6", "end_s = 0.8")
         .replace("average_from_s = 0.4", "average_from_s = 0.2")
         .replace("every = 1", "every = 1\nfields_every = 4\ncheckpoint_every = 1");
+    let path = dir.join("scene.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// The default rouleau (rigid cells at markers) on a coarse mesh: 12 steps, a checkpoint every
+/// step — the constraint's kept block, warm start and bookkeeping go through the checkpoint.
+fn rigid_scene(dir: &Path) -> PathBuf {
+    let text = include_str!("../scenes/default.toml")
+        .replace("elements = [24, 24, 8]", "elements = [16, 16, 6]")
+        .replace("end_s = 1.68", "end_s = 1.44")
+        .replace("every = 1", "every = 1\nfields_every = 4\ncheckpoint_every = 1");
+    assert!(text.contains("rigid-cells") && text.contains("end_s = 1.44"), "the default scene changed");
     let path = dir.join("scene.toml");
     std::fs::write(&path, text).unwrap();
     path
@@ -63,6 +76,19 @@ fn wait_for_checkpoint(dir: &Path, steps: usize, child: &mut std::process::Child
 fn a_killed_run_resumes_to_the_same_final_state() {
     let dir = tmp("kill");
     let scene = scene(&dir);
+    kill_and_resume(&dir, &scene, 40, 5);
+}
+
+#[test]
+fn a_killed_run_of_rigid_cells_resumes_to_the_same_final_state() {
+    let dir = tmp("kill-rigid");
+    let scene = rigid_scene(&dir);
+    kill_and_resume(&dir, &scene, 12, 3);
+}
+
+/// Runs `scene` (`steps` steps, frames every 4) whole and, in another directory, killed once its
+/// checkpoint reaches step `kill_at` and resumed: the two end bit for bit alike.
+fn kill_and_resume(dir: &Path, scene: &Path, steps: usize, kill_at: usize) {
     let (a, b) = (dir.join("uninterrupted"), dir.join("killed"));
     run_to_end(&["--scene", scene.to_str().unwrap(), "--out", a.to_str().unwrap()]);
 
@@ -72,7 +98,7 @@ fn a_killed_run_resumes_to_the_same_final_state() {
         .stderr(Stdio::null())
         .spawn()
         .unwrap();
-    let at = wait_for_checkpoint(&b, 5, &mut child);
+    let at = wait_for_checkpoint(&b, kill_at, &mut child);
     child.kill().unwrap(); // SIGKILL: no chance to clean up
     child.wait().unwrap();
     let ck = Checkpoint::read(&b).unwrap();
@@ -86,20 +112,20 @@ fn a_killed_run_resumes_to_the_same_final_state() {
     run_to_end(&["--resume", b.to_str().unwrap()]);
     let (ca, cb) = (Checkpoint::read(&a).unwrap(), Checkpoint::read(&b).unwrap());
     assert!(ca.finished() && cb.finished());
-    assert_eq!(ca.sim.steps, 40);
+    assert_eq!(ca.sim.steps, steps);
     assert_eq!(ca.sim.positions, cb.sim.positions, "particle positions bit for bit");
     assert_eq!(ca.sim.warm_start, cb.sim.warm_start);
+    assert_eq!(ca.sim.constraint, cb.sim.constraint);
     assert_eq!(ca.run.mu_history, cb.run.mu_history);
-    for f in
-        ["observables.csv", "fluid.pvd", "cells.pvd", "fields/fluid_000040.vtu", "fields/cells_000040.vtu"]
-    {
+    let last = [format!("fields/fluid_{steps:06}.vtu"), format!("fields/cells_{steps:06}.vtu")];
+    for f in ["observables.csv", "fluid.pvd", "cells.pvd", &last[0], &last[1]] {
         let (x, y) = (std::fs::read(a.join(f)).unwrap(), std::fs::read(b.join(f)).unwrap());
         assert!(x == y, "{f} differs between the uninterrupted and the resumed run");
     }
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(b.join("summary.json")).unwrap()).unwrap();
-    assert_eq!(summary["steps"], 40);
-    let _ = std::fs::remove_dir_all(&dir);
+    assert_eq!(summary["steps"], steps);
+    let _ = std::fs::remove_dir_all(dir);
 }
 
 #[test]

@@ -11,9 +11,11 @@
 //! stopped resumes where it was: finished cases (a finished checkpoint) are read back, unfinished
 //! ones continue from their checkpoint. Shear-rate cases keep the strain per step and the total
 //! strain of the base scene (dt and end time scale with 1/γ̇). The table `<out>/<sweep>.csv` and the plot
-//! `<out>/<sweep>.png` are written at the end. The base scenes are the apps' embedded defaults
-//! (coarse meshes; the parameter set of every case is in the table); `--end-time` shortens every
-//! case.
+//! `<out>/<sweep>.png` are written at the end. The base scenes are shear-app's
+//! `rouleau-tie.toml` (its default until the default became rigid cells; the committed sweeps
+//! were run with it, and the stiffness sweep needs cells that are not held rigid) and tube-app's
+//! default (coarse meshes; the parameter set of every case is in the table); `--end-time`
+//! shortens every case.
 
 use std::path::{Path, PathBuf};
 
@@ -25,7 +27,7 @@ use ifem_core::run::{Run, Summary};
 use ifem_core::scene::{Scene, StiffnessName};
 use rayon::prelude::*;
 
-const SHEAR_SCENE: &str = include_str!("../../shear-app/scenes/default.toml");
+const SHEAR_SCENE: &str = include_str!("../../shear-app/scenes/rouleau-tie.toml");
 const TUBE_SCENE: &str = include_str!("../../tube-app/scenes/default.toml");
 
 /// Which sweep.
@@ -122,7 +124,7 @@ pub fn cases(args: &Options) -> Result<Vec<Case>> {
 
 /// Sets the shear rate and scales the time step, the end time and the averaging window by
 /// `γ̇_base / γ̇`, so that every case sees the same strain per step and the same total strain
-/// (4.8 for the default scene): a rouleau's µ_eff depends on how far it has turned, so cases at
+/// (4.8 for the rouleau-tie scene): a rouleau's µ_eff depends on how far it has turned, so cases at
 /// equal time but different strain are not comparable (measured with a fixed 1.6 s end: µ_eff/µ
 /// 2.05 at 0.125 1/s, strain 0.2, against 2.81 at 12 1/s, strain 19). Same number of steps and
 /// cost per case; the semi-implicit step is stable at any dt.
@@ -294,7 +296,7 @@ pub fn figure(kind: Kind, points: &[Point]) -> plot::Figure {
             "µ_eff/µ against shear rate (paper Fig. 12)",
             "shear rate (1/s)",
             "µ_eff/µ (relative viscosity, –)",
-            format!("ours: shear-app's default scene (sheared box), φ = {:.1} %, equal total strain{dt_note}", 100.0 * phi),
+            format!("ours: shear-app's rouleau-tie scene (sheared box), φ = {:.1} %, equal total strain{dt_note}", 100.0 * phi),
             vec![
                 "paper Fig. 12 (10 cells, φ ≈ 33 %): µ_eff falls with the shear rate, with a large drop between 0.5 and 3 1/s; the figure prints no values, so no paper curve is drawn".to_string(),
                 "paper Table 2 (those 10 cells at 0.5 1/s, 88,200 nodes): µ_eff = 0.124 poise = 12.4 µ, far above this scale and not comparable at this φ".to_string(),
@@ -305,7 +307,7 @@ pub fn figure(kind: Kind, points: &[Point]) -> plot::Figure {
             "µ_eff/µ against cell stiffness at 2.5 1/s (paper Fig. 17)",
             "shear modulus relative to normal cells, G/G_normal (–)",
             "µ_eff/µ (relative viscosity, –)",
-            format!("ours: shear-app's default scene (sheared box), φ = {:.1} %{dt_note}", 100.0 * phi),
+            format!("ours: shear-app's rouleau-tie scene (sheared box), φ = {:.1} %{dt_note}", 100.0 * phi),
             vec![
                 "paper Fig. 17 (7 cells at 2.5 1/s): µ_eff rises with the stiffness, close to exponentially; no printed values, so no paper curve is drawn".to_string(),
                 format!(

@@ -319,6 +319,7 @@ impl Simulation {
             warm_start: self.flow.warm_start().to_vec(),
             counters: self.counters,
             breakdown: self.breakdown,
+            constraint: im.and_then(|im| im.constraint.as_ref().map(RigidConstraint::state)),
         }
     }
 
@@ -362,6 +363,14 @@ impl Simulation {
             im.alpha = s.stiffening;
             im.explicit_substeps = s.explicit_substeps;
             im.last_lambda = s.stability_number;
+            match (im.constraint.as_mut(), &s.constraint) {
+                (Some(c), Some(cs)) => c.restore(cs, n_cells)?,
+                (None, Some(_)) => {
+                    return Err(CoreError::invalid("checkpoint.constraint", "the scene has no rigid cells"));
+                }
+                // a checkpoint of a run without rigid cells, or of a version before they were kept
+                _ => {}
+            }
         }
         self.flow.set_warm_start(&s.warm_start)?;
         self.time = s.time;

@@ -137,6 +137,9 @@ pub struct SimState {
     pub counters: Counters,
     /// Seconds per part.
     pub breakdown: Breakdown,
+    /// Rigid cells: the constraint's kept block, warm start and bookkeeping.
+    #[serde(default)]
+    pub constraint: Option<super::constraint::ConstraintState>,
 }
 
 #[cfg(test)]

@@ -30,7 +30,48 @@ pub(super) struct Block {
     pub(super) joint: bool,
 }
 
+/// A block as a checkpoint keeps it: the orientations it was computed at (row-major 3 × 3), its
+/// Cholesky factor `L` (column-major, `dim × dim`), m₀ and whether it is joint.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct BlockState {
+    rotations: Vec<[f64; 9]>,
+    dim: usize,
+    lower: Vec<f64>,
+    m0: f64,
+    joint: bool,
+}
+
 impl Block {
+    /// What a checkpoint keeps of the block.
+    pub(super) fn state(&self) -> BlockState {
+        let l = self.factor.l();
+        BlockState {
+            rotations: self.rotations.iter().map(|r| std::array::from_fn(|i| r[(i / 3, i % 3)])).collect(),
+            dim: l.nrows(),
+            lower: l.as_slice().to_vec(),
+            m0: self.m0,
+            joint: self.joint,
+        }
+    }
+
+    /// The block of a checkpoint (`None` when its sizes or values do not hold together).
+    pub(super) fn from_state(s: &BlockState) -> Option<Block> {
+        let fine = s.lower.len() == s.dim * s.dim
+            && s.lower.iter().chain(s.rotations.iter().flatten()).all(|v| v.is_finite())
+            && s.m0.is_finite()
+            && s.m0 > 0.0;
+        fine.then(|| Block {
+            rotations: s
+                .rotations
+                .iter()
+                .map(|r| Rotation3::from_matrix_unchecked(nalgebra::Matrix3::from_row_slice(r)))
+                .collect(),
+            factor: Cholesky::pack_dirty(DMatrix::from_column_slice(s.dim, s.dim, &s.lower)),
+            m0: s.m0,
+            joint: s.joint,
+        })
+    }
+
     /// `M̃⁻¹ r` on every cell's markers (segments of `3q`): each segment turned back by its
     /// cell's rotation since the block was computed, solved, turned forward (`T M̃⁻¹ Tᵀ`). For
     /// the joint block this carries the cells' coupling along when they turn together, as a

@@ -49,6 +49,7 @@ mod mobility;
 pub use markers::select_markers;
 
 use markers::extents_near;
+pub use mobility::BlockState;
 use mobility::{Block, add_spread, interpolate_rows, responses};
 
 use super::body_step::{self, Loads, NoMovement};
@@ -168,6 +169,18 @@ pub struct RigidConstraint {
     excess: usize,
 }
 
+/// What a checkpoint keeps of the constraint, so that a resumed run repeats the uninterrupted
+/// one bit for bit: the reference mobility, the kept block, the warm start and the rebuild's
+/// bookkeeping (the markers and the cell-free flow are rebuilt from the scene).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ConstraintState {
+    m0: Option<f64>,
+    block: Option<BlockState>,
+    last: Option<Vec<f64>>,
+    fresh_iterations: Option<usize>,
+    excess: usize,
+}
+
 /// The per-step geometry of one cell: its markers' arms and the scaled rigid map.
 struct CellFrame {
     rows: Vec<usize>,
@@ -243,6 +256,46 @@ impl RigidConstraint {
         let h = extents_near(mesh, model.center(x0), model.membrane.params.shape.radius);
         let markers = select_markers(x0, model.n_surface(), h, spacing);
         Self::new(markers, (spacing, h), free_flow, tol)
+    }
+
+    /// What a checkpoint keeps ([`ConstraintState`]).
+    pub fn state(&self) -> ConstraintState {
+        ConstraintState {
+            m0: self.m0,
+            block: self.block.as_ref().map(Block::state),
+            last: self.last.clone(),
+            fresh_iterations: self.fresh_iterations,
+            excess: self.excess,
+        }
+    }
+
+    /// Restores a checkpoint's state for `cells` cells; refuses one that does not fit them.
+    pub fn restore(&mut self, s: &ConstraintState, cells: usize) -> Result<(), CoreError> {
+        let size = self.size(cells);
+        let block = match &s.block {
+            Some(b) => Some(Block::from_state(b).ok_or_else(|| {
+                CoreError::invalid("checkpoint.constraint.block", "sizes or values do not hold together")
+            })?),
+            None => None,
+        };
+        let fits = block.as_ref().is_none_or(|b| {
+            let dim = b.factor.l_dirty().nrows();
+            let covered = if b.joint { cells } else { 1 };
+            dim == covered * 3 * self.markers.len() && b.rotations.len() == covered
+        });
+        let last_fits = s.last.as_ref().is_none_or(|x| x.len() == size && x.iter().all(|v| v.is_finite()));
+        if !(fits && last_fits && s.m0.is_none_or(|m| m.is_finite() && m > 0.0)) {
+            return Err(CoreError::invalid(
+                "checkpoint.constraint",
+                format!("does not fit {cells} cells of {} markers", self.markers.len()),
+            ));
+        }
+        self.m0 = s.m0;
+        self.block = block;
+        self.last = s.last.clone();
+        self.fresh_iterations = s.fresh_iterations;
+        self.excess = s.excess;
+        Ok(())
     }
 
     /// The regularization δ = ε m₀ of the markers' mobility (µm/(pN·s)): `1/δ` is the penalty
