@@ -339,7 +339,7 @@ fn write_report(out: &Path, r: &Report) -> Result<()> {
         )?;
         writeln!(
             md,
-            "## Accuracy against time\n\nMachine: {}; each row a separate process, 0.2 s of shear-app's default scene (2-cell rouleau, 3 1/s, coarse-grained aggregation, rigid tie); difference from the finest setting of its table.",
+            "## Accuracy against time\n\nMachine: {}; each row a separate process, 0.2 s of shear-app's rouleau-tie scene (2-cell rouleau, 3 1/s, coarse-grained aggregation, rigid tie; the default scene until 2026-12-17); difference from the finest setting of its table.",
             r.machine
         )?;
         md.push_str(&accuracy::markdown(acc)?);
