@@ -21,7 +21,7 @@ use anyhow::{Context, Result};
 use ifem_core::output::plot;
 use ifem_core::run::Summary;
 use serde::{Deserialize, Serialize};
-use sweep::{Kind, Options};
+use sweep::{Holding, Kind, Options};
 
 use crate::Case;
 use crate::accuracy::{self, Knob};
@@ -87,7 +87,10 @@ fn measure_sweep(
     end_time: Option<f64>,
     out: &Path,
 ) -> Result<Vec<Row>> {
-    let opts = Options { kind, values, out: out.to_path_buf(), end_time, jobs: 2 };
+    // the tie: the committed report's sweeps and the accuracy table that judges them were run
+    // with it (rigid cells at markers are the sweep's default since 2026-12-17)
+    let opts =
+        Options { kind, values, out: out.to_path_buf(), end_time, jobs: 2, holding: Some(Holding::Tie) };
     // the sweep writes its table and plot under `out`
     let mut rows = Vec::new();
     for (case, r) in sweep::sweep(&opts)? {
@@ -104,8 +107,14 @@ pub fn measure(out: &Path) -> Result<Data> {
     // the semi-implicit tie damps a cell's deformation with `α Δt d_p ∝ α G`, so the raw sweep
     // compares damping as well as stiffness: normal cells at α = 5 and soft at α = 25 have the
     // hardened cells' tie
-    let opts =
-        Options { kind: Kind::Stiffness, values: None, out: out.to_path_buf(), end_time: None, jobs: 2 };
+    let opts = Options {
+        kind: Kind::Stiffness,
+        values: None,
+        out: out.to_path_buf(),
+        end_time: None,
+        jobs: 2,
+        holding: Some(Holding::Tie),
+    };
     let mut controls: Vec<sweep::Case> = sweep::cases(&opts)?.into_iter().skip(1).collect();
     for (c, alpha) in controls.iter_mut().zip([5.0, 25.0]) {
         c.scene.time.stiffening = alpha;

@@ -11,11 +11,11 @@
 //! stopped resumes where it was: finished cases (a finished checkpoint) are read back, unfinished
 //! ones continue from their checkpoint. Shear-rate cases keep the strain per step and the total
 //! strain of the base scene (dt and end time scale with 1/γ̇). The table `<out>/<sweep>.csv` and the plot
-//! `<out>/<sweep>.png` are written at the end. The base scenes are shear-app's
-//! `rouleau-tie.toml` (its default until the default became rigid cells; the committed sweeps
-//! were run with it, and the stiffness sweep needs cells that are not held rigid) and tube-app's
-//! default (coarse meshes; the parameter set of every case is in the table); `--end-time`
-//! shortens every case.
+//! `<out>/<sweep>.png` are written at the end. The base scenes are shear-app's default (rigid
+//! cells at markers) for the shear rate, its `rouleau-tie.toml` (the cells held by the tie,
+//! whose elasticity it sees) for the stiffness and for `--holding tie`, and tube-app's default
+//! (coarse meshes; the parameter set of every case is in the table); `--end-time` shortens every
+//! case.
 
 use std::path::{Path, PathBuf};
 
@@ -27,7 +27,8 @@ use ifem_core::run::{Run, Summary};
 use ifem_core::scene::{Scene, StiffnessName};
 use rayon::prelude::*;
 
-const SHEAR_SCENE: &str = include_str!("../../shear-app/scenes/rouleau-tie.toml");
+const SHEAR_SCENE: &str = include_str!("../../shear-app/scenes/default.toml");
+const TIE_SCENE: &str = include_str!("../../shear-app/scenes/rouleau-tie.toml");
 const TUBE_SCENE: &str = include_str!("../../tube-app/scenes/default.toml");
 
 /// Which sweep.
@@ -39,6 +40,18 @@ pub enum Kind {
     Stiffness,
     /// Tube diameter (µm).
     Diameter,
+}
+
+/// How the sheared box's cells are held rigid.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Holding {
+    /// Rigid cells at markers (shear-app's default scene): the fluid operator factored once, the
+    /// aggregation implicit, no cap on the step.
+    Markers,
+    /// The rigid tie on every particle (`rouleau-tie.toml`): a factorization per step, the
+    /// aggregation explicit (steps capped at [`MAX_DT_S`]); the cells' elasticity is seen
+    /// (damped by the tie), so the stiffness sweep runs with it.
+    Tie,
 }
 
 /// What to sweep and where.
@@ -54,6 +67,8 @@ pub struct Options {
     pub end_time: Option<f64>,
     /// Cases run at once.
     pub jobs: usize,
+    /// The sheared box's holding (`None`: markers for the shear rate, the tie for the stiffness).
+    pub holding: Option<Holding>,
 }
 
 /// One case: its label, its swept value (for the plot) and its scene.
@@ -71,16 +86,21 @@ pub fn cases(args: &Options) -> Result<Vec<Case>> {
     let mut out = Vec::new();
     match args.kind {
         Kind::ShearRate => {
+            let holding = args.holding.unwrap_or(Holding::Markers);
             for v in args.values.clone().unwrap_or_else(|| vec![0.125, 0.5, 1.0, 3.0, 12.0, 24.0]) {
                 anyhow::ensure!(v > 0.0 && v.is_finite(), "--values: shear rates must be positive, got {v}");
-                let mut s = Scene::from_toml(SHEAR_SCENE)?;
-                at_shear_rate(&mut s, v);
+                let mut s = shear_scene(holding)?;
+                at_shear_rate(&mut s, v, holding);
                 s.title = format!("sweep shear rate {v} 1/s");
                 out.push(Case { label: format!("{v}"), value: v, scene: s });
             }
         }
         Kind::Stiffness => {
             anyhow::ensure!(args.values.is_none(), "--values does not apply to the stiffness sweep");
+            anyhow::ensure!(
+                args.holding.is_none_or(|h| h == Holding::Tie),
+                "--holding markers: the stiffness sweep needs cells whose elasticity is seen (the tie); rigid cells have none"
+            );
             for (k, (name, stiff)) in [
                 ("hardened", StiffnessName::Hardened),
                 ("normal", StiffnessName::Normal),
@@ -89,8 +109,8 @@ pub fn cases(args: &Options) -> Result<Vec<Case>> {
             .into_iter()
             .enumerate()
             {
-                let mut s = Scene::from_toml(SHEAR_SCENE)?;
-                at_shear_rate(&mut s, 2.5);
+                let mut s = shear_scene(Holding::Tie)?;
+                at_shear_rate(&mut s, 2.5, Holding::Tie);
                 s.cells.stiffness = stiff;
                 s.title = format!("sweep stiffness {name} at 2.5 1/s");
                 // plotted against the shear modulus relative to normal: 5, 1, 0.2
@@ -98,6 +118,10 @@ pub fn cases(args: &Options) -> Result<Vec<Case>> {
             }
         }
         Kind::Diameter => {
+            anyhow::ensure!(
+                args.holding.is_none(),
+                "--holding does not apply to the tube (tube-app's default)"
+            );
             for d in args.values.clone().unwrap_or_else(|| vec![20.0, 25.0, 30.0]) {
                 anyhow::ensure!(d > 0.0 && d.is_finite(), "--values: diameters must be positive, got {d}");
                 let mut s = Scene::from_toml(TUBE_SCENE)?;
@@ -122,21 +146,33 @@ pub fn cases(args: &Options) -> Result<Vec<Case>> {
     Ok(out)
 }
 
+/// The sheared box's base scene for `holding`.
+fn shear_scene(holding: Holding) -> Result<Scene> {
+    Ok(Scene::from_toml(match holding {
+        Holding::Markers => SHEAR_SCENE,
+        Holding::Tie => TIE_SCENE,
+    })?)
+}
+
 /// Sets the shear rate and scales the time step, the end time and the averaging window by
 /// `γ̇_base / γ̇`, so that every case sees the same strain per step and the same total strain
-/// (4.8 for the rouleau-tie scene): a rouleau's µ_eff depends on how far it has turned, so cases at
-/// equal time but different strain are not comparable (measured with a fixed 1.6 s end: µ_eff/µ
-/// 2.05 at 0.125 1/s, strain 0.2, against 2.81 at 12 1/s, strain 19). Same number of steps and
-/// cost per case; the semi-implicit step is stable at any dt.
+/// (4.8 for the rouleau-tie scene, 5.04 for the default): a rouleau's µ_eff depends on how far
+/// it has turned, so cases at equal time but different strain are not comparable (measured with
+/// a fixed 1.6 s end: µ_eff/µ 2.05 at 0.125 1/s, strain 0.2, against 2.81 at 12 1/s, strain 19).
+/// Same number of steps and cost per case; the semi-implicit step is stable at any dt.
 ///
-/// The step is capped at [`MAX_DT_S`]: the aggregation between the cells is coupled explicitly
-/// (no per-cell stiffness controls it), and at 0.5 1/s the scaled step (0.12 s) made it unstable
-/// (measured stability number 1.34 at dt = 0.06 s, above 2 at 0.12 s); below the cap the case
-/// takes more steps.
-fn at_shear_rate(s: &mut Scene, rate: f64) {
+/// With the tie the step is capped at [`MAX_DT_S`]: the aggregation between the cells is coupled
+/// explicitly (no per-cell stiffness controls it), and at 0.5 1/s the scaled step (0.12 s) made
+/// it unstable (measured stability number 1.34 at dt = 0.06 s, above 2 at 0.12 s); below the
+/// cap the case takes more steps. Rigid cells at markers take the aggregation at the end of the
+/// step (backward Euler of the bodies) and need no cap.
+fn at_shear_rate(s: &mut Scene, rate: f64, holding: Holding) {
     let k = s.flow.shear_rate_per_s / rate;
     s.flow.shear_rate_per_s = rate;
-    s.time.dt_s = (s.time.dt_s * k).min(MAX_DT_S);
+    s.time.dt_s *= k;
+    if holding == Holding::Tie {
+        s.time.dt_s = s.time.dt_s.min(MAX_DT_S);
+    }
     s.time.end_s *= k;
     s.time.average_from_s *= k;
 }

@@ -11,15 +11,16 @@
 //! stopped resumes where it was: finished cases (a finished checkpoint) are read back, unfinished
 //! ones continue from their checkpoint. Shear-rate cases keep the strain per step and the total
 //! strain of the base scene (dt and end time scale with 1/γ̇). The table `<out>/<sweep>.csv` and the plot
-//! `<out>/<sweep>.png` are written at the end. The base scenes are the apps' embedded defaults
-//! (coarse meshes; the parameter set of every case is in the table); `--end-time` shortens every
-//! case.
+//! `<out>/<sweep>.png` are written at the end. The base scenes: shear-app's default (rigid cells
+//! at markers) for the shear rate, its `rouleau-tie.toml` for the stiffness and `--holding tie`,
+//! tube-app's default for the diameter (coarse meshes; the parameter set of every case is in the
+//! table); `--end-time` shortens every case.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Parser;
-use sweep::{Kind, Options};
+use sweep::{Holding, Kind, Options};
 
 /// Parameter sweeps of the paper's Figs. 12, 17 and 21.
 #[derive(Debug, Parser)]
@@ -40,11 +41,22 @@ struct Args {
     /// Cases run at once.
     #[arg(long, default_value_t = 2)]
     jobs: usize,
+    /// How the sheared box's cells are held (default: markers for the shear rate, the tie for
+    /// the stiffness).
+    #[arg(long)]
+    holding: Option<Holding>,
 }
 
 fn main() -> ExitCode {
     let a = Args::parse();
-    let opts = Options { kind: a.kind, values: a.values, out: a.out, end_time: a.end_time, jobs: a.jobs };
+    let opts = Options {
+        kind: a.kind,
+        values: a.values,
+        out: a.out,
+        end_time: a.end_time,
+        jobs: a.jobs,
+        holding: a.holding,
+    };
     let run = sweep::sweep(&opts).and_then(|results| {
         let failed = results.iter().filter(|(_, r)| r.is_err()).count();
         anyhow::ensure!(failed == 0, "{failed} of {} cases failed (see the table)", results.len());

@@ -1,6 +1,6 @@
 //! The sweep command: a two-case shear-rate sweep writes its table (one `ok` row per case, the
 //! parameter set in each) and its plot; run again, it reads the finished cases back instead of
-//! redoing them; bad values are named.
+//! redoing them; bad values and a holding that does not apply are named.
 
 use std::process::Command;
 
@@ -36,5 +36,12 @@ fn a_small_shear_rate_sweep_writes_its_table_and_resumes() {
     );
     let bad = sweep(&["shear-rate", "--values", "-1", "--out", dir.to_str().unwrap()]);
     assert!(!bad.status.success() && String::from_utf8_lossy(&bad.stderr).contains("must be positive"));
+    // rigid cells have no elasticity to sweep; the tube has no holding to choose
+    let bad = sweep(&["stiffness", "--holding", "markers", "--out", dir.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(!bad.status.success() && err.contains("--holding markers") && err.contains("the tie"), "{err}");
+    let bad = sweep(&["diameter", "--holding", "tie", "--out", dir.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(!bad.status.success() && err.contains("does not apply to the tube"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
