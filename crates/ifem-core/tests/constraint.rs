@@ -393,3 +393,26 @@ fn rigid_cells_carried_into_each_other_stop_the_run() {
         other => panic!("expected the overlap to stop the run, got {other:?}"),
     }
 }
+
+#[test]
+fn a_checkpointed_constraint_is_restored_and_a_damaged_one_refused() {
+    let mut sim = two_spheres(StiffeningForm::RigidCells, None, 2.0);
+    sim.step().unwrap();
+    let state = sim.state();
+    let kept = state.constraint.clone().expect("rigid cells keep their constraint's state");
+    // a fresh simulation of the same set-up takes it, and gives it back unchanged
+    let mut fresh = two_spheres(StiffeningForm::RigidCells, None, 2.0);
+    fresh.restore(&state).unwrap();
+    assert_eq!(fresh.state().constraint.as_ref(), Some(&kept));
+    // a warm start of the wrong length, and a block that is not square, are named
+    let mut json = serde_json::to_value(&state).unwrap();
+    json["constraint"]["last"].as_array_mut().unwrap().pop();
+    let damaged: ifem_core::coupling::SimState = serde_json::from_value(json).unwrap();
+    let err = two_spheres(StiffeningForm::RigidCells, None, 2.0).restore(&damaged).unwrap_err().to_string();
+    assert!(err.contains("checkpoint.constraint"), "{err}");
+    let mut json = serde_json::to_value(&state).unwrap();
+    json["constraint"]["block"]["lower"].as_array_mut().unwrap().pop();
+    let damaged: ifem_core::coupling::SimState = serde_json::from_value(json).unwrap();
+    let err = two_spheres(StiffeningForm::RigidCells, None, 2.0).restore(&damaged).unwrap_err().to_string();
+    assert!(err.contains("checkpoint.constraint.block"), "{err}");
+}
