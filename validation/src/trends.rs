@@ -489,7 +489,7 @@ pub fn plots(d: &Data, acc: &[accuracy::Row], out: &Path) -> Result<()> {
             continue;
         }
         let points: Vec<sweep::Point> = rows.iter().map(Row::point).collect();
-        let mut fig = sweep::figure(kind, &points);
+        let mut fig = sweep::figure(kind, Holding::Tie, &points);
         fig.series[0].y_err = bars(&rows, table.as_ref());
         if kind == Kind::Stiffness {
             // the hardened cells' point is shared: their tie is the one the controls copy

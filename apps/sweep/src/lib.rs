@@ -86,7 +86,7 @@ pub fn cases(args: &Options) -> Result<Vec<Case>> {
     let mut out = Vec::new();
     match args.kind {
         Kind::ShearRate => {
-            let holding = args.holding.unwrap_or(Holding::Markers);
+            let holding = args.holding.unwrap_or(default_holding(Kind::ShearRate));
             for v in args.values.clone().unwrap_or_else(|| vec![0.125, 0.5, 1.0, 3.0, 12.0, 24.0]) {
                 anyhow::ensure!(v > 0.0 && v.is_finite(), "--values: shear rates must be positive, got {v}");
                 let mut s = shear_scene(holding)?;
@@ -144,6 +144,12 @@ pub fn cases(args: &Options) -> Result<Vec<Case>> {
         c.scene.validate().with_context(|| format!("case {}", c.label))?;
     }
     Ok(out)
+}
+
+/// The holding a sweep uses when none is asked: markers for the shear rate, the tie for the
+/// stiffness (the tube has none; its figure ignores it).
+fn default_holding(kind: Kind) -> Holding {
+    if kind == Kind::ShearRate { Holding::Markers } else { Holding::Tie }
 }
 
 /// The sheared box's base scene for `holding`.
@@ -275,7 +281,10 @@ pub fn sweep(args: &Options) -> Result<Vec<(Case, Result<Summary>)>> {
     write_atomic(&table, csv.as_bytes())?;
     points.sort_by(|a, b| a.value.total_cmp(&b.value));
     if !points.is_empty() {
-        plot::figure(&args.out.join(format!("{name}.png")), &figure(args.kind, &points))?;
+        plot::figure(
+            &args.out.join(format!("{name}.png")),
+            &figure(args.kind, args.holding.unwrap_or(default_holding(args.kind)), &points),
+        )?;
     }
     eprintln!("sweep: table {}, plot {}", table.display(), args.out.join(format!("{name}.png")).display());
     let _ = failed;
@@ -309,7 +318,11 @@ fn parameter_family(p: &str) -> &str {
 /// naming the parameter set, and beside ours what the paper gives for the same curve — a
 /// reference line where one exists, otherwise its trend in words (Figs. 12, 17 and 21 print no
 /// values).
-pub fn figure(kind: Kind, points: &[Point]) -> plot::Figure {
+pub fn figure(kind: Kind, holding: Holding, points: &[Point]) -> plot::Figure {
+    let base = match holding {
+        Holding::Markers => "shear-app's default scene (rigid cells at markers)",
+        Holding::Tie => "shear-app's rouleau-tie scene",
+    };
     let xy: Vec<(f64, f64)> = points.iter().map(|p| (p.value, p.mu_relative)).collect();
     let mut families: Vec<&str> = points.iter().map(|p| parameter_family(&p.parameter_set)).collect();
     families.dedup();
@@ -332,7 +345,7 @@ pub fn figure(kind: Kind, points: &[Point]) -> plot::Figure {
             "µ_eff/µ against shear rate (paper Fig. 12)",
             "shear rate (1/s)",
             "µ_eff/µ (relative viscosity, –)",
-            format!("ours: shear-app's rouleau-tie scene (sheared box), φ = {:.1} %, equal total strain{dt_note}", 100.0 * phi),
+            format!("ours: {base} (sheared box), φ = {:.1} %, equal total strain{dt_note}", 100.0 * phi),
             vec![
                 "paper Fig. 12 (10 cells, φ ≈ 33 %): µ_eff falls with the shear rate, with a large drop between 0.5 and 3 1/s; the figure prints no values, so no paper curve is drawn".to_string(),
                 "paper Table 2 (those 10 cells at 0.5 1/s, 88,200 nodes): µ_eff = 0.124 poise = 12.4 µ, far above this scale and not comparable at this φ".to_string(),
@@ -343,7 +356,7 @@ pub fn figure(kind: Kind, points: &[Point]) -> plot::Figure {
             "µ_eff/µ against cell stiffness at 2.5 1/s (paper Fig. 17)",
             "shear modulus relative to normal cells, G/G_normal (–)",
             "µ_eff/µ (relative viscosity, –)",
-            format!("ours: shear-app's rouleau-tie scene (sheared box), φ = {:.1} %{dt_note}", 100.0 * phi),
+            format!("ours: {base} (sheared box), φ = {:.1} %{dt_note}", 100.0 * phi),
             vec![
                 "paper Fig. 17 (7 cells at 2.5 1/s): µ_eff rises with the stiffness, close to exponentially; no printed values, so no paper curve is drawn".to_string(),
                 format!(

@@ -150,7 +150,8 @@ impl DofMap {
     pub fn free_nodes(&self) -> Vec<usize> {
         let mut out = vec![0; self.n_free];
         for (k, d) in self.dofs.iter().enumerate() {
-            // periodic images keep a placeholder; only masters number their unknowns
+            // a periodic image's entries are an unused Free(usize::MAX) (look-ups go through its
+            // master): only masters number their unknowns
             match d {
                 Dof::Free(i) if self.master[k / NDOF] == k / NDOF => out[*i] = k / NDOF,
                 _ => {}

@@ -73,7 +73,7 @@ pub struct DirectOptions {
     /// (default mesh, 5,625 nodes: 7.4–7.6 against 14.8–19.9 ms per column of a 32-column
     /// batch; 17,797 nodes: 32.7 against 57.5 ms per column, one right-hand side 235 against
     /// 323 ms; the numeric factorization there 13.3 s sequential against 11.6 s parallel;
-    /// `benches/examples/ordering.rs` with `THREADS`, 2026-12-17).
+    /// `benches/examples/ordering.rs --threads N`, 2026-12-17).
     pub solve_threads: usize,
     /// LDLᵀ: verify that the matrix is symmetric before factoring (faer reads only one
     /// triangle, so a nonsymmetric matrix would silently be factored as another one).
