@@ -1,7 +1,7 @@
 //! One row of the fluid cost table (benches/RESULTS.md): pattern, assembly, factorization, one
 //! direct solve, ILU(0) set-up and one FGMRES solve on a Table 2 box, with peak memory.
 //!
-//! `cargo run --release -p ifem-benches --example fluid_table -- <17k|52k|88k|172k> [direct|iterative|ilu0|assembly|both] [restart]`
+//! `cargo run --release -p ifem-benches --example fluid_table -- <17k|52k|88k|172k> [direct|iterative|ilu0|assembly|both] [restart] [jacobi|chebyshev] [smoothing steps]`
 //! Run one size per process so that the peak RSS belongs to that size.
 
 use std::time::Instant;
@@ -12,12 +12,26 @@ use ifem_fluid::assembly::{State, assemble};
 use ifem_fluid::formulation::Physics;
 use ifem_fluid::problem::Discretization;
 use ifem_fluid::solver::{Context, LinearSolver, SolverKind, SolverOptions};
+use ifem_linalg::{AmgOptions, Smoother};
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let label = args.get(1).map(String::as_str).unwrap_or("17k");
     let mode = args.get(2).map(String::as_str).unwrap_or("both");
     let restart: usize = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(SolverOptions::default().restart);
+    let mut amg = AmgOptions::default();
+    match args.get(4).map(String::as_str) {
+        Some("jacobi") => amg.smoother = Smoother::Jacobi,
+        Some("chebyshev") => amg.smoother = Smoother::Chebyshev,
+        None => {}
+        Some(other) => {
+            eprintln!("unknown smoother `{other}`; expected jacobi or chebyshev");
+            std::process::exit(2);
+        }
+    }
+    if let Some(steps) = args.get(5).and_then(|s| s.parse().ok()) {
+        amg.sweeps = steps;
+    }
     let Some(&(_, n)) = TABLE2.iter().find(|(l, _)| *l == label) else {
         eprintln!("unknown size `{label}`; expected one of 17k, 52k, 88k, 172k");
         std::process::exit(2);
@@ -69,7 +83,7 @@ fn main() {
         if !wanted {
             continue;
         }
-        let opts = SolverOptions { kind, rel_tol: 1e-8, restart, ..Default::default() };
+        let opts = SolverOptions { kind, rel_tol: 1e-8, restart, amg: amg.clone(), ..Default::default() };
         let t = Instant::now();
         let ctx = Context { mesh: &disc.mesh, dofs: &disc.dofs, viscosity: 1e-3 };
         let solver = match LinearSolver::new(&m.k_ff, true, &opts, ctx) {

@@ -34,17 +34,20 @@ pub struct BlockPreconditioner {
     /// `Bᵀ`: the velocity rows × pressure columns of the operator.
     bt: CsMat<f64>,
     symmetric: bool,
+    amg: AmgOptions,
 }
 
 impl BlockPreconditioner {
-    /// Builds the velocity-block hierarchies of `k` (free × free operator of `dofs`). `symmetric`
-    /// records whether `k` is the symmetric Stokes operator (kept for rebuilds).
+    /// Builds the velocity-block hierarchies of `k` (free × free operator of `dofs`) with
+    /// options `amg`. `symmetric` records whether `k` is the symmetric Stokes operator (kept for
+    /// rebuilds).
     pub fn new(
         k: &CsMat<f64>,
         mesh: &Mesh,
         dofs: &DofMap,
         viscosity: f64,
         symmetric: bool,
+        amg: &AmgOptions,
     ) -> Result<Self, FluidError> {
         let n = k.rows();
         let mut kind = vec![u8::MAX; n]; // component of every free unknown
@@ -87,15 +90,14 @@ impl BlockPreconditioner {
                 && a.data().iter().zip(b.data()).all(|(x, y)| (x - y).abs() <= 1e-14 * x.abs().max(y.abs()))
         };
         let shared = same(&blocks[0], &blocks[1]) && same(&blocks[0], &blocks[2]);
-        let amg_opts = AmgOptions::default();
-        let factor = |a: &CsMat<f64>| Amg::new(a, &amg_opts);
+        let factor = |a: &CsMat<f64>| Amg::new(a, amg);
         let factors = if shared {
             vec![factor(&blocks[0])?]
         } else {
             blocks.iter().map(factor).collect::<Result<Vec<_>, _>>()?
         };
         let bt = extract_coupling(k, &kind);
-        Ok(Self { comp_dofs, p_dofs, p_inv, factors, bt, symmetric })
+        Ok(Self { comp_dofs, p_dofs, p_inv, factors, bt, symmetric, amg: amg.clone() })
     }
 
     /// Rebuilds for new values of `k` on the same pattern.
@@ -106,7 +108,7 @@ impl BlockPreconditioner {
         dofs: &DofMap,
         viscosity: f64,
     ) -> Result<(), FluidError> {
-        *self = Self::new(k, mesh, dofs, viscosity, self.symmetric)?;
+        *self = Self::new(k, mesh, dofs, viscosity, self.symmetric, &self.amg.clone())?;
         Ok(())
     }
 

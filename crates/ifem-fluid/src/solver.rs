@@ -6,8 +6,8 @@
 //! (steady Stokes with the pressure pinned or an outlet; Vanderbei 1995) and LU otherwise.
 
 use ifem_linalg::{
-    CsMat, DirectOptions, DirectSolver, FactorKind, Fgmres, GmresOptions, Ilu0, LinalgError, Preconditioner,
-    fgmres,
+    AmgOptions, CsMat, DirectOptions, DirectSolver, FactorKind, Fgmres, GmresOptions, Ilu0, LinalgError,
+    Preconditioner, fgmres,
 };
 
 use crate::block_preconditioner::BlockPreconditioner;
@@ -50,6 +50,8 @@ pub struct SolverOptions {
     pub restart: usize,
     /// FGMRES iteration limit.
     pub max_iter: usize,
+    /// The velocity blocks' multigrid (block preconditioner).
+    pub amg: AmgOptions,
 }
 
 impl Default for SolverOptions {
@@ -60,6 +62,7 @@ impl Default for SolverOptions {
             rel_tol: 1e-10,
             restart: 150,
             max_iter: 5000,
+            amg: AmgOptions::default(),
         }
     }
 }
@@ -181,6 +184,7 @@ impl LinearSolver {
                     ctx.dofs,
                     ctx.viscosity,
                     symmetric,
+                    &opts.amg,
                 )?)
             };
             Ok(LinearSolver::Iterative {

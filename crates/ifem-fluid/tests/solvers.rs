@@ -93,3 +93,41 @@ fn navier_stokes_with_gmres_matches_lu() {
     let d = max_rel_diff(&sols[1], &sols[0]);
     assert!(d < 1e-8, "{d}");
 }
+
+/// On the fluid's 27-point Q1 velocity blocks (a sheared box with a refined band, as in the
+/// shear scenes), the Chebyshev smoother makes a better V-cycle than damped Jacobi at the same
+/// cost (two mat-vecs before and after): fewer FGMRES iterations to the same solution.
+#[test]
+fn chebyshev_smoothing_needs_fewer_iterations() {
+    let mesh = || {
+        BoxMesh::new(
+            Axis::uniform(0.0, 32.0, 24).unwrap(),
+            Axis::refined_band(-10.0, 10.0, 24, 0.0, 3.0, 3.0).unwrap(),
+            Axis::uniform(-5.0, 5.0, 8).unwrap(),
+        )
+        .build()
+    };
+    let params = FluidParams { viscosity: 1e-3, density: 1e-9 };
+    let mut seed = 0x2545_f491_4f6c_dd1du64;
+    let mut rand = move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    let loads: Vec<[f64; 3]> = (0..mesh().n_nodes()).map(|_| [rand(), rand(), rand()]).collect();
+    let mut runs = Vec::new();
+    for smoother in [ifem_linalg::Smoother::Jacobi, ifem_linalg::Smoother::Chebyshev] {
+        let amg = ifem_linalg::AmgOptions { smoother, ..Default::default() };
+        let opts = SolverOptions { kind: SolverKind::Iterative, rel_tol: 1e-10, amg, ..Default::default() };
+        let bc = BoundaryConditions::couette_box(5.0, [16.0, 0.0, 0.0]);
+        let mut flow = StokesFlow::new(mesh(), bc, params, None, &opts).unwrap();
+        let f = flow.solve(Some(&loads)).unwrap();
+        runs.push((f.stats.iterations, f.free));
+    }
+    let (jacobi, chebyshev) = (runs[0].0, runs[1].0);
+    let d = max_rel_diff(&runs[1].1, &runs[0].1);
+    eprintln!("Jacobi {jacobi}, Chebyshev {chebyshev} iterations; solutions {d:.1e} apart");
+    assert!(d < 1e-7, "{d}");
+    assert!(chebyshev < jacobi, "Chebyshev {chebyshev} against Jacobi {jacobi} iterations");
+}

@@ -5,7 +5,8 @@
 //! strong neighbours, then leftovers joined to a neighbouring aggregate); tentative prolongator
 //! of the constant near-null space; prolongator smoothing `P = (I − ω D⁻¹A) P_tent` with
 //! `ω = 4 / (3 ρ(D⁻¹A))`; Galerkin coarse operators `A_c = Pᵀ A P`; a sparse LU on the coarsest
-//! level. Cycle: V(2, 2) with damped Jacobi (weight `4 / (3 ρ)`), parallel over rows. The
+//! level. Cycle: V(2, 2) with a Chebyshev smoother of degree 2 ([`Smoother`]; damped Jacobi, weight
+//! `4 / (3 ρ)`, as an option), parallel over rows. The
 //! cost of a cycle and the memory grow linearly with the number of unknowns.
 
 use rayon::prelude::*;
@@ -27,13 +28,29 @@ pub struct AmgOptions {
     pub coarse_size: usize,
     /// Maximum number of levels.
     pub max_levels: usize,
-    /// Jacobi sweeps before and after the coarse correction.
+    /// Smoothing steps before and after the coarse correction (Jacobi sweeps, or the degree of
+    /// the Chebyshev polynomial): one mat-vec each.
     pub sweeps: usize,
+    /// The smoother. Chebyshev by default: on the fluid's Q1 velocity blocks it needs fewer
+    /// FGMRES iterations than Jacobi at the same cost (Table 2 boxes, 1e-8: 104 → 86 at 17,220
+    /// nodes, 104 → 90 at 88,200; `benches/RESULTS.md`).
+    pub smoother: Smoother,
+}
+
+/// The smoother of every level but the coarsest.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Smoother {
+    /// Damped Jacobi, weight `4 / (3 ρ(D⁻¹A))`.
+    Jacobi,
+    /// Chebyshev polynomial in `D⁻¹A` on `[ρ/30, 1.1 ρ]` (Adams, Brezina, Hu & Tuminaro 2003,
+    /// J. Comput. Phys. 188:593–610, the eigenvalue ratio of their smoother): it damps the
+    /// upper part of the spectrum uniformly, where Jacobi's factor is `|1 − ωλ|`.
+    Chebyshev,
 }
 
 impl Default for AmgOptions {
     fn default() -> Self {
-        Self { strength: 0.0, coarse_size: 800, max_levels: 12, sweeps: 2 }
+        Self { strength: 0.0, coarse_size: 800, max_levels: 12, sweeps: 2, smoother: Smoother::Chebyshev }
     }
 }
 
@@ -41,6 +58,9 @@ struct Level {
     a: CsMat<f64>,
     /// Jacobi weight over the diagonal, `ω / a_ii`.
     winv: Vec<f64>,
+    /// `1 / a_ii` and the estimate of ρ(D⁻¹A) (Chebyshev).
+    dinv: Vec<f64>,
+    rho: f64,
     /// Prolongator to this level from the next coarser one, and its transpose.
     p: CsMat<f64>,
     r: CsMat<f64>,
@@ -51,6 +71,7 @@ pub struct Amg {
     levels: Vec<Level>,
     coarse: DirectSolver,
     sweeps: usize,
+    smoother: Smoother,
 }
 
 impl std::fmt::Debug for Amg {
@@ -150,6 +171,29 @@ fn aggregate(a: &CsMat<f64>, diag: &[f64], theta: f64) -> (Vec<usize>, usize) {
     (agg, count)
 }
 
+/// `degree` steps of the Chebyshev iteration for `A x = b` preconditioned by `D⁻¹`, on the
+/// interval `[ρ/30, 1.1 ρ]` (Saad, *Iterative Methods for Sparse Linear Systems*, 2nd ed.,
+/// Alg. 12.1); `r` is workspace.
+fn chebyshev(l: &Level, b: &[f64], x: &mut [f64], r: &mut [f64], degree: usize) {
+    let (hi, lo) = (1.1 * l.rho, 1.1 * l.rho / 30.0);
+    let (theta, delta) = (0.5 * (hi + lo), 0.5 * (hi - lo));
+    let sigma = theta / delta;
+    let mut rho = 1.0 / sigma;
+    spmv_into(&l.a, x, r);
+    let mut d: Vec<f64> = (0..b.len()).map(|i| l.dinv[i] * (b[i] - r[i]) / theta).collect();
+    for k in 0..degree {
+        x.par_iter_mut().zip(&d).for_each(|(xi, di)| *xi += di);
+        if k + 1 == degree {
+            break;
+        }
+        spmv_into(&l.a, x, r);
+        let next = 1.0 / (2.0 * sigma - rho);
+        let (c1, c2) = (next * rho, 2.0 * next / delta);
+        d.par_iter_mut().enumerate().for_each(|(i, di)| *di = c1 * *di + c2 * l.dinv[i] * (b[i] - r[i]));
+        rho = next;
+    }
+}
+
 impl Amg {
     /// Builds the hierarchy of the square matrix `a` (positive diagonal required).
     pub fn new(a: &CsMat<f64>, opts: &AmgOptions) -> Result<Self> {
@@ -205,11 +249,11 @@ impl Amg {
             let ap = &current * &p;
             let coarse = &r * &ap;
             let winv = dinv.iter().map(|d| omega * d).collect();
-            levels.push(Level { a: current, winv, p, r });
+            levels.push(Level { a: current, winv, dinv, rho, p, r });
             current = coarse;
         }
         let coarse = DirectSolver::lu(&current)?;
-        Ok(Self { levels, coarse, sweeps: opts.sweeps })
+        Ok(Self { levels, coarse, sweeps: opts.sweeps, smoother: opts.smoother })
     }
 
     /// Unknowns per level, finest first (the last entry is the factored coarsest level).
@@ -234,13 +278,16 @@ impl Amg {
         let n = b.len();
         let mut r = vec![0.0; n];
         x.fill(0.0);
-        let jacobi = |x: &mut [f64], r: &mut [f64]| {
-            spmv_into(&l.a, x, r);
-            x.par_iter_mut().enumerate().for_each(|(i, xi)| *xi += l.winv[i] * (b[i] - r[i]));
+        let smooth = |x: &mut [f64], r: &mut [f64]| match self.smoother {
+            Smoother::Jacobi => {
+                for _ in 0..sweeps {
+                    spmv_into(&l.a, x, r);
+                    x.par_iter_mut().enumerate().for_each(|(i, xi)| *xi += l.winv[i] * (b[i] - r[i]));
+                }
+            }
+            Smoother::Chebyshev => chebyshev(l, b, x, r, sweeps),
         };
-        for _ in 0..sweeps {
-            jacobi(x, &mut r);
-        }
+        smooth(x, &mut r);
         spmv_into(&l.a, x, &mut r);
         for (ri, bi) in r.iter_mut().zip(b) {
             *ri = bi - *ri;
@@ -254,9 +301,7 @@ impl Amg {
         for (xi, ci) in x.iter_mut().zip(&corr) {
             *xi += ci;
         }
-        for _ in 0..sweeps {
-            jacobi(x, &mut r);
-        }
+        smooth(x, &mut r);
         Ok(())
     }
 
@@ -287,7 +332,7 @@ mod tests {
         let mut its = Vec::new();
         for n in [10, 20, 30] {
             let a = laplacian_3d(n, n, n);
-            let amg = Amg::new(&a, &AmgOptions::default()).unwrap();
+            let amg = Amg::new(&a, &AmgOptions { smoother: Smoother::Jacobi, ..Default::default() }).unwrap();
             assert!(amg.level_sizes().len() >= 2, "{:?}", amg.level_sizes());
             let b: Vec<f64> = (0..a.rows()).map(|i| ((i * 37) % 11) as f64 - 5.0).collect();
             let mut x = vec![0.0; a.rows()];
@@ -299,6 +344,31 @@ mod tests {
         eprintln!("AMG-FGMRES iterations on n³ Laplacians (n = 10, 20, 30): {its:?}");
         assert!(its[2] <= 2 * its[0] + 2, "iterations grow with the mesh: {its:?}");
         assert!(its[2] <= 25, "{its:?}");
+    }
+
+    /// The Chebyshev cycle converges to the tolerance with a mesh-independent count. (On this
+    /// 7-point operator, whose aggregates are small, Jacobi's cycle is the better one: 8 against
+    /// 13 iterations; on the fluid's 27-point Q1 blocks Chebyshev wins, test
+    /// `chebyshev_smoothing_needs_fewer_iterations` of ifem-fluid.)
+    #[test]
+    fn a_chebyshev_cycle_converges_mesh_independently() {
+        let its = |n: usize| {
+            let a = laplacian_3d(n, n, n);
+            let opts = AmgOptions { smoother: Smoother::Chebyshev, ..Default::default() };
+            let amg = Amg::new(&a, &opts).unwrap();
+            let b: Vec<f64> = (0..a.rows()).map(|i| ((i * 37) % 11) as f64 - 5.0).collect();
+            let mut x = vec![0.0; a.rows()];
+            let rep =
+                fgmres(&a, &amg, &b, &mut x, &GmresOptions { rel_tol: 1e-8, ..Default::default() }).unwrap();
+            let mut r = vec![0.0; a.rows()];
+            spmv_into(&a, &x, &mut r);
+            let res = r.iter().zip(&b).map(|(r, b)| (r - b).powi(2)).sum::<f64>().sqrt();
+            assert!(res <= 1.01e-8 * b.iter().map(|v| v * v).sum::<f64>().sqrt(), "residual {res}");
+            rep.iterations
+        };
+        let (coarse, fine) = (its(15), its(30));
+        eprintln!("Chebyshev cycle, n = 15 / 30: {coarse} / {fine} iterations");
+        assert!(fine <= coarse + 3 && fine <= 25, "iterations grow with the mesh: {coarse} → {fine}");
     }
 
     #[test]

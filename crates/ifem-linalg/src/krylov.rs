@@ -9,7 +9,7 @@
 //! the stopping test is on ‖b − A x‖ itself; at every restart (and at the end) the
 //! true residual is recomputed and that is what decides convergence.
 //!
-//! Orthogonalisation is modified Gram–Schmidt with one selective reorthogonalisation
+//! Orthogonalisation is classical Gram–Schmidt with one selective reorthogonalisation
 //! pass when the new vector lost more than a factor 1/√2 of its norm (the criterion of
 //! Daniel, Gragg, Kaufman & Stewart, Math. Comp. 30, 1976; one extra pass suffices:
 //! "twice is enough", Giraud, Langou & Rozložník, Comput. Math. Appl. 50, 2005).
@@ -200,6 +200,39 @@ fn axpy(alpha: f64, x: &[f64], y: &mut [f64]) {
     }
 }
 
+/// One classical Gram–Schmidt pass against the `h.len()` basis vectors stored back to back in
+/// `v`: `h = Vᵀw`, then `w −= V h`. Two sweeps over the basis in chunks of `w` that stay in
+/// cache, where modified Gram–Schmidt streams `w` twice per basis vector (at 88,200 nodes it
+/// took 56 of the 129 ms of an iteration, `benches/RESULTS.md`). The dots are summed chunk by
+/// chunk in order, so the result does not depend on rayon's scheduling.
+fn project_out(v: &[f64], w: &mut [f64], h: &mut [f64]) {
+    let (n, k) = (w.len(), h.len());
+    let partial = |(c, wc): (usize, &[f64])| -> Vec<f64> {
+        let start = c * CHUNK;
+        (0..k).map(|i| wc.iter().zip(&v[i * n + start..]).map(|(a, b)| a * b).sum()).collect()
+    };
+    let parts: Vec<Vec<f64>> = if n < PAR_MIN {
+        w.chunks(CHUNK).enumerate().map(partial).collect()
+    } else {
+        w.par_chunks(CHUNK).enumerate().map(partial).collect()
+    };
+    h.fill(0.0);
+    for p in &parts {
+        h.iter_mut().zip(p).for_each(|(h, p)| *h += p);
+    }
+    let update = |(c, wc): (usize, &mut [f64])| {
+        let start = c * CHUNK;
+        for (i, hi) in h.iter().enumerate() {
+            wc.iter_mut().zip(&v[i * n + start..]).for_each(|(a, b)| *a -= hi * b);
+        }
+    };
+    if n < PAR_MIN {
+        w.chunks_mut(CHUNK).enumerate().for_each(update);
+    } else {
+        w.par_chunks_mut(CHUNK).enumerate().for_each(update);
+    }
+}
+
 fn scale_into(alpha: f64, x: &[f64], y: &mut [f64]) {
     y.iter_mut().zip(x).for_each(|(y, x)| *y = alpha * x);
 }
@@ -355,18 +388,13 @@ impl Fgmres {
                 if !w0.is_finite() {
                     return Err(LinalgError::NonFinite { what: "operator output" });
                 }
-                // modified Gram–Schmidt, with one reorthogonalisation pass if needed
-                for (vi, hij) in self.v.chunks_exact(n).zip(hcol.iter_mut()).take(j + 1) {
-                    *hij = dot(&self.w, vi);
-                    axpy(-*hij, vi, &mut self.w);
-                }
+                // classical Gram–Schmidt, with one reorthogonalisation pass if needed
+                project_out(&self.v[..(j + 1) * n], &mut self.w, &mut hcol[..j + 1]);
                 let mut wn = norm(&self.w);
                 if wn < std::f64::consts::FRAC_1_SQRT_2 * w0 {
-                    for (vi, hij) in self.v.chunks_exact(n).zip(hcol.iter_mut()).take(j + 1) {
-                        let c = dot(&self.w, vi);
-                        axpy(-c, vi, &mut self.w);
-                        *hij += c;
-                    }
+                    let mut c = vec![0.0; j + 1];
+                    project_out(&self.v[..(j + 1) * n], &mut self.w, &mut c);
+                    hcol.iter_mut().zip(&c).for_each(|(h, c)| *h += c);
                     wn = norm(&self.w);
                 }
                 hcol[j + 1] = wn;

@@ -40,7 +40,7 @@ pub mod krylov;
 pub mod model;
 pub mod ordering;
 
-pub use amg::{Amg, AmgOptions};
+pub use amg::{Amg, AmgOptions, Smoother};
 pub use csr::{
     ElementScatter, SKIP, add_to, as_faer_csc_transpose, as_faer_csr, check_symmetric, find_position,
     pattern_from_element_blocks, pattern_from_elements, spmv, spmv_serial,
