@@ -5,7 +5,8 @@
 //! reproducing conditions, the Morse fit, Einstein's dilute suspension ([`cells`]); the full run
 //! adds the accuracy tables ([`accuracy`]) and the paper's three trends through the sweeps
 //! ([`trends`], cases kept in `out/sweeps/`), each judged against its measured numerical
-//! uncertainty.
+//! uncertainty, and the paper's Table 2 from the committed runs of `validation/table2/`
+//! ([`table2`]).
 //!
 //! `-- --rejudge [--out DIR]` re-judges the full report stored in DIR without running anything:
 //! the trend verdicts recomputed by the current code from the stored measurements, the plots
@@ -14,6 +15,7 @@
 mod accuracy;
 mod cells;
 mod stored;
+mod table2;
 mod trends;
 
 use std::f64::consts::PI;
@@ -343,6 +345,8 @@ fn write_report(out: &Path, r: &Report) -> Result<()> {
             r.machine
         )?;
         md.push_str(&accuracy::markdown(acc)?);
+        let runs = table2::load(&PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("table2"))?;
+        md.push_str(&table2::markdown(&runs)?);
         md.push_str(HONESTY);
     }
     // copied cases and rows go back byte for byte as stored (raw JSON); everything else as values

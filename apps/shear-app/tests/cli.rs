@@ -64,6 +64,7 @@ fn default_rouleau_is_more_viscous_than_plasma_and_keeps_its_volume() {
     assert_eq!(v["cells"], 2);
     assert_eq!(v["steps"], 14);
     // rigid cells at markers: the fluid operator factored once for the whole run
+    assert_eq!(v["holding"], "rigid-cells");
     assert_eq!(v["counters"]["factorizations"], 1);
     let ead = v["adhesion_energy_final"].as_f64().unwrap();
     assert!(ead < 0.0, "the rouleau is still bound at the end: {ead}");

@@ -47,6 +47,17 @@ pub enum Implicit {
 }
 
 impl Implicit {
+    /// How the cells are held, as the run's summary names it: `"rigid-cells"`, `"rigid-tie"`,
+    /// `"element-viscosity"` or `"none"` (the scene's `time.stiffening_form` values).
+    pub fn holding(&self) -> &'static str {
+        match self {
+            Implicit::None => "none",
+            Implicit::RigidTie { .. } => "rigid-tie",
+            Implicit::RigidCells => "rigid-cells",
+            Implicit::ElementViscosity { .. } => "element-viscosity",
+        }
+    }
+
     /// Resolves the form asked for in `options` with a direct (`direct`) or iterative fluid
     /// solver on `mesh`, for `cells`.
     pub fn resolve(

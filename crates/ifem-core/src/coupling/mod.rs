@@ -159,7 +159,7 @@ impl Simulation {
         // with stiff cells the operator's contrast κ/μ ~ 1e7 puts the round-off floor of the
         // relative residual near 1e-9: FGMRES at 1e-10 then crawls (measured: 5000 iterations
         // short of 1e-10, 300 to 1e-8 with the rigid coarse space), so 1e-8 is the floor here
-        let mut solver = solver.clone();
+        let mut solver = options.fluid_solver(solver);
         let cells = cells.filter(|c| !c.placements.is_empty());
         if cells.is_some() {
             solver.rel_tol = solver.rel_tol.max(ITERATIVE_TOL_WITH_CELLS);

@@ -1,6 +1,7 @@
 //! What a caller chooses about the coupled step: the integrator, the form of the implicit
 //! stiffness, the stability control and the divergence bound.
 
+use ifem_fluid::{SolverKind, SolverOptions};
 use serde::{Deserialize, Serialize};
 
 /// Smallest relative tolerance of the iterative fluid solver when cells stiffen the operator.
@@ -85,5 +86,39 @@ impl Default for StepOptions {
             marker_spacing: DEFAULT_MARKER_SPACING,
             constraint_tol: 1e-7,
         }
+    }
+}
+
+impl StepOptions {
+    /// The fluid solver's options for this step: with rigid cells at markers, `auto` keeps the
+    /// direct path whenever the factor fits in memory (it still falls back to the iterative one
+    /// when it does not), whatever the number of unknowns. That step needs one Stokes solve per
+    /// column of the mobility block and per outer iteration, which a kept factor makes back
+    /// substitutions: on the Table 2 replica's 52,521-node mesh (189,599 unknowns, above the
+    /// general cut-off) the direct run took 7.1 minutes, where the 1,359 block columns alone
+    /// would take ~2 hours of iterative solves (~5.8 s each; `validation/table2/README.md`).
+    pub fn fluid_solver(&self, solver: &SolverOptions) -> SolverOptions {
+        let mut s = solver.clone();
+        if self.form == StiffeningForm::RigidCells && s.kind == SolverKind::Auto {
+            s.direct_max_unknowns = usize::MAX;
+        }
+        s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rigid_cells_keep_the_direct_path_under_auto() {
+        let auto = SolverOptions::default();
+        let rigid = StepOptions { form: StiffeningForm::RigidCells, ..Default::default() };
+        assert_eq!(rigid.fluid_solver(&auto).direct_max_unknowns, usize::MAX);
+        // other forms, and an explicit choice of solver, are left as asked
+        let tie = StepOptions { form: StiffeningForm::RigidTie, ..Default::default() };
+        assert_eq!(tie.fluid_solver(&auto), auto);
+        let iterative = SolverOptions { kind: SolverKind::Iterative, ..Default::default() };
+        assert_eq!(rigid.fluid_solver(&iterative), iterative);
     }
 }

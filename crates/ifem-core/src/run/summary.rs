@@ -47,6 +47,8 @@ pub struct Summary {
     pub dt_s: f64,
     /// Integrator used.
     pub integrator: Integrator,
+    /// How the cells were held ([`crate::coupling::Implicit::holding`]; `"none"` without cells).
+    pub holding: String,
     /// Final factor α of the implicit stiffness.
     pub stiffening: f64,
     /// Last stability number λ_max(Δt B⁻¹ K_f) (< 2 stable).
@@ -122,6 +124,7 @@ impl Run {
             shear_rate_per_s: self.scene.shear_rate_scale(),
             dt_s: self.scene.time.dt_s,
             integrator: self.effects.integrator,
+            holding: self.sim.implicit().map_or("none", |i| i.holding()).into(),
             stiffening: last.map_or(self.sim.stiffening(), |r| r.stiffening),
             stability_number: last.and_then(|r| r.stability_number),
             numbers: self.numbers,

@@ -207,15 +207,18 @@ impl StokesFlow {
                 *v *= scale[r] * scale[c];
             }
         }
-        let solver = match previous {
-            // same pattern as the last step (the particles touch the same nodes): numeric only
-            Some(Tied { matrix: old, mut solver, .. })
-                if old.indptr() == matrix.indptr() && old.indices() == matrix.indices() =>
-            {
+        // same pattern as the last step (the particles touch the same nodes): numeric only; a
+        // factor that cannot be reused is freed here, before the new one is made (held to the end
+        // of the call it doubled the peak: at 88,200 nodes the second step's 10.4 GB factor was
+        // refused by the memory check while the first's was still alive)
+        let reusable = previous
+            .filter(|t| t.matrix.indptr() == matrix.indptr() && t.matrix.indices() == matrix.indices());
+        let solver = match reusable {
+            Some(Tied { mut solver, .. }) => {
                 solver.refactor(&matrix)?;
                 solver
             }
-            _ => {
+            None => {
                 let kind = if self.physics.dt.is_none() { FactorKind::Ldlt } else { FactorKind::Lu };
                 let ordering = match kind {
                     FactorKind::Ldlt => Some(self.disc.dofs.elimination_order(&matrix, &self.disc.mesh)?),
