@@ -108,7 +108,7 @@ pub fn markdown(runs: &[Run]) -> Result<String> {
     writeln!(md, "\n#### The paper's Table 2: ten cells at 0.5 1/s on its four meshes (committed runs)\n")?;
     writeln!(
         md,
-        "Read from `validation/table2/runs/` (see its README for the set-up, the step error and the reading): printed parameters, dt = 0.05 s for 0.2 s, uniform meshes with the paper's node and element counts, direct solves; µ_eff in poise (plasma 0.01).\n"
+        "Read from `validation/table2/runs/` (see its README for the set-up, the step error and the reading): printed parameters, dt = 0.05 s for 0.2 s, uniform meshes with the paper's node and element counts, direct solves (the element viscosity's: iterative); µ_eff in poise (plasma 0.01).\n"
     )?;
     let titles: Vec<&str> = HOLDINGS.iter().map(|h| h.1).collect();
     writeln!(md, "| fluid nodes | paper | {} | run, peak RSS |", titles.join(" | "))?;
@@ -136,7 +136,9 @@ pub fn markdown(runs: &[Run]) -> Result<String> {
         let costs = if costs.is_empty() { "–".to_string() } else { costs.join("; ") };
         writeln!(md, "| {nodes} | {paper:.3} | {} | {costs} |", cells.join(" | "))?;
     }
-    let dt: Vec<&Run> = runs.iter().filter(|r| r.nodes == PAPER[0].0 && r.holding == "rigid-cells").collect();
+    let mut dt: Vec<&Run> =
+        runs.iter().filter(|r| r.nodes == PAPER[0].0 && r.holding == "rigid-cells").collect();
+    dt.sort_by(|a, b| b.dt.total_cmp(&a.dt));
     if dt.len() > 1 {
         let list: Vec<String> = dt.iter().map(|r| format!("{} s: {:.5}", r.dt, r.mu_relative)).collect();
         writeln!(md, "\nStep check, rigid cells at {} nodes (µ_eff/µ): {}.", PAPER[0].0, list.join(", "))?;
