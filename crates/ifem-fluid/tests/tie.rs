@@ -146,3 +146,25 @@ fn the_augmented_operator_is_the_hessian_of_the_tie_energy() {
     let rhs = quad(k, &x[..n]) + 2.0 * e;
     assert!((lhs - rhs).abs() < 1e-10 * rhs.abs().max(1.0), "{lhs} vs {rhs}");
 }
+
+/// While a tie is set the plain operator's factor is freed (the tied one is solved instead), and
+/// clearing the tie refactors it: the plain solve is the same as before the tie.
+#[test]
+fn the_plain_factor_is_freed_while_tied_and_restored_after() {
+    let mut flow = setup();
+    let before = flow.solve(None).unwrap();
+    let factored = |f: &StokesFlow| match f.linear_solver() {
+        ifem_fluid::solver::LinearSolver::Direct(d) => d.is_factored(),
+        _ => panic!("the test's box is solved directly"),
+    };
+    assert!(factored(&flow));
+    flow.set_added_terms_tied(&[], &ball_tie(&flow, 2.5, 1e3)).unwrap();
+    assert!(!factored(&flow), "the plain factor is kept while the tie is solved");
+    flow.solve(None).unwrap();
+    flow.set_added_terms(&[], &[]).unwrap();
+    assert!(factored(&flow));
+    let after = flow.solve(None).unwrap();
+    let diff = after.free.iter().zip(&before.free).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    let scale = before.free.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    assert!(diff <= 1e-12 * scale, "plain solve moved by {diff} (scale {scale})");
+}

@@ -185,7 +185,11 @@ impl StokesFlow {
         tie.validate(&self.disc.dofs, self.disc.mesh.n_nodes())?;
         let previous = self.tied.take();
         // the plain solver is not refreshed: solves use the tied system until the next
-        // `set_added_terms*`, which refactors it
+        // `set_added_terms*`, which refactors it; its factor is freed meanwhile (at 88,200 nodes
+        // 6.7 of the tied run's 19.7 GB peak)
+        if let LinearSolver::Direct(d) = &mut self.solver {
+            d.release();
+        }
         self.assemble_added(&[], drag)?;
         let (mut matrix, body_scale) = tie.augment(&self.matrices.k_ff, &self.disc.dofs);
         // symmetric diagonal scaling of the whole system: the tie puts a contrast of ~1e10

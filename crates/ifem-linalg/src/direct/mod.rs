@@ -452,6 +452,17 @@ impl DirectSolver {
         Ok(())
     }
 
+    /// Frees the numeric factor, keeping the symbolic analysis: the solver is unfactored (solves
+    /// return an error) until the next [`DirectSolver::refactor`], which allocates it again. For
+    /// an operator set aside for a while (the plain fluid operator while a tied one is solved).
+    pub fn release(&mut self) {
+        self.factored = false;
+        match &mut self.inner {
+            Inner::Ldlt { values, .. } => *values = Vec::new(),
+            Inner::Lu { numeric, .. } => *numeric = NumericLu::new(),
+        }
+    }
+
     /// Which factorization this is.
     pub fn kind(&self) -> FactorKind {
         self.kind
