@@ -187,6 +187,22 @@ impl Progress {
     }
 }
 
+/// The error and its causes joined by ": ", each cause left out when the message before it
+/// already ends with it (the library's errors print their source in their own message).
+pub fn chain(e: &anyhow::Error) -> String {
+    let mut out = String::new();
+    for cause in e.chain() {
+        let text = cause.to_string();
+        if !out.ends_with(&text) {
+            if !out.is_empty() {
+                out.push_str(": ");
+            }
+            out.push_str(&text);
+        }
+    }
+    out
+}
+
 /// Runs an app on its `embedded` default scene (or `--scene`), with the common options and the
 /// app's own (`own`); `given` names the scene options given on the command line ([`parse`]),
 /// refused with `--resume`. Errors are printed on stderr and give exit status 1.
@@ -202,7 +218,7 @@ pub fn main(
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             progress.bar.abandon();
-            eprintln!("{app}: error: {e:#}");
+            eprintln!("{app}: error: {}", chain(&e));
             ExitCode::FAILURE
         }
     }
@@ -266,12 +282,13 @@ fn execute(
     }
     if let Some(c) = run.sim.constraint() {
         progress.log(format!(
-            "rigid cells: {} markers per cell, at least {} element extents ({:.3} × {:.3} × {:.3} µm) apart; fluid operator factored once",
+            "rigid cells: {} markers per cell, at least {} element extents ({:.3} × {:.3} × {:.3} µm) apart; fluid operator {} once",
             c.markers.len(),
             c.spacing.0,
             c.spacing.1.x,
             c.spacing.1.y,
-            c.spacing.1.z
+            c.spacing.1.z,
+            if run.sim.flow.linear_solver().is_direct() { "factored" } else { "preconditioned (AMG)" }
         ));
     }
     if let Some(i) = &run.interaction {
@@ -291,7 +308,11 @@ fn execute(
         let radial = r.radial_distance.map(|d| format!("  r̄ = {d:.3} µm")).unwrap_or_default();
         let solve = r
             .constraint
-            .map(|c| format!("  constraint: {} its, {} Stokes solves", c.iterations, c.stokes_solves))
+            .map(|c| {
+                let local =
+                    if c.local_solves > 0 { format!(" (+{} local)", c.local_solves) } else { String::new() };
+                format!("  constraint: {} its, {} Stokes solves{local}", c.iterations, c.stokes_solves)
+            })
             .unwrap_or_default();
         let k = run.sim.steps;
         progress
@@ -329,4 +350,35 @@ fn execute(
         println!("{}", serde_json::to_string(&summary)?);
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn a_cause_already_in_its_parents_message_is_printed_once() {
+        #[derive(Debug)]
+        struct Inner;
+        impl std::fmt::Display for Inner {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                write!(f, "the factor needs 17.6 GB")
+            }
+        }
+        impl std::error::Error for Inner {}
+        #[derive(Debug)]
+        struct Outer(Inner);
+        impl std::fmt::Display for Outer {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                write!(f, "linear solver: {}", self.0)
+            }
+        }
+        impl std::error::Error for Outer {
+            fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+                Some(&self.0)
+            }
+        }
+        let e = anyhow::Error::new(Outer(Inner)).context("setting up the run");
+        assert_eq!(super::chain(&e), "setting up the run: linear solver: the factor needs 17.6 GB");
+        let plain = anyhow::anyhow!("no file").context("reading the scene");
+        assert_eq!(super::chain(&plain), "reading the scene: no file");
+    }
 }

@@ -65,7 +65,7 @@ fn main() -> ExitCode {
     match run {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("sweep: error: {e:#}");
+            eprintln!("sweep: error: {}", ifem_app::chain(&e));
             ExitCode::FAILURE
         }
     }

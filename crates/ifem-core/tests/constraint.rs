@@ -8,7 +8,7 @@ use std::sync::Arc;
 use nalgebra::{Matrix3, Matrix6, Point3, Vector3, Vector6};
 
 use ifem_core::cells::{CellModel, CellSet, CellSpec, Placement, RigidLoads};
-use ifem_core::coupling::constraint::{RigidConstraint, Step, select_markers};
+use ifem_core::coupling::constraint::{ConstraintStats, RigidConstraint, Step, select_markers};
 use ifem_core::coupling::{ShearBox, Simulation, StepOptions, StiffeningForm};
 use ifem_core::transfer::{FluidCloud, SUPPORT_FACTOR};
 use ifem_core::{CoreError, Divergence};
@@ -102,13 +102,24 @@ fn constrained_cells_match_the_tie_with_the_same_points() {
     assert!(motion.stats.residual < 1e-11, "{:?}", motion.stats);
     // the path of many cells: one block for the shape, rotated into each (the cells are placed
     // with different axes), preconditions the same system to the same answer
-    let mut per_shape = RigidConstraint::new(markers.clone(), (1.0, h), free, 1e-12).unwrap();
+    let mut per_shape = RigidConstraint::new(markers.clone(), (1.0, h), free.clone(), 1e-12).unwrap();
     per_shape.joint_max = 0;
     let other = per_shape.solve(&step).unwrap();
     assert!(other.stats.iterations > motion.stats.iterations, "{:?} vs {:?}", other.stats, motion.stats);
-    for (a, b) in motion.bodies.iter().zip(&other.bodies) {
-        let (a, b) = (Vector6::from_column_slice(a), Vector6::from_column_slice(b));
+    // and with the shape's block built on a local problem (the operator one element ring
+    // around the markers' supports) instead of the whole operator: its solves are not Stokes
+    // solves, and the answer is the same again
+    let mut local = RigidConstraint::new(markers.clone(), (1.0, h), free, 1e-12).unwrap();
+    (local.joint_max, local.local_rings) = (0, Some(1));
+    let near = local.solve(&step).unwrap();
+    assert_eq!(near.stats.local_solves, 3 * markers.len(), "{:?}", near.stats);
+    let beyond_block = |s: &ConstraintStats, block: usize| s.stokes_solves - s.iterations - block;
+    assert_eq!(beyond_block(&near.stats, 0), beyond_block(&other.stats, 3 * markers.len()), "{near:?}");
+    for ((a, b), c) in motion.bodies.iter().zip(&other.bodies).zip(&near.bodies) {
+        let (a, b, c) =
+            (Vector6::from_column_slice(a), Vector6::from_column_slice(b), Vector6::from_column_slice(c));
         assert!((a - b).norm() < 1e-6 * a.norm(), "joint block {a:?} vs per shape {b:?}");
+        assert!((a - c).norm() < 1e-6 * a.norm(), "joint block {a:?} vs local per shape {c:?}");
     }
     let loads = {
         let mut l = rc.spread(&t, &cells, &motion.marker_forces);

@@ -168,3 +168,43 @@ fn the_plain_factor_is_freed_while_tied_and_restored_after() {
     let scale = before.free.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     assert!(diff <= 1e-12 * scale, "plain solve moved by {diff} (scale {scale})");
 }
+
+/// The local problem around a node converges to the whole operator's response as its rings
+/// grow, and is the whole operator's response once it covers every unknown.
+#[test]
+fn a_local_problem_approaches_the_whole_response_and_is_it_when_it_covers_everything() {
+    use ifem_fluid::problem::LocalStokes;
+    let flow = setup();
+    let nodes = flow.disc.mesh.n_nodes();
+    let centre = (0..nodes)
+        .min_by(|&a, &b| {
+            let d = |n: usize| (0..3).map(|k| (flow.disc.mesh.nodes[n][k] - CENTRE[k]).powi(2)).sum::<f64>();
+            d(a).total_cmp(&d(b))
+        })
+        .unwrap();
+    let mut loads = vec![[0.0; 3]; nodes];
+    loads[centre] = [1.0, 0.5, 0.0];
+    let whole = flow.plain_response(&loads, 1).unwrap();
+    let error = |rings: usize| {
+        let local = LocalStokes::new(&flow, &[centre], rings).unwrap();
+        let v = local.response(&flow, &loads, 1).unwrap();
+        let e = (0..3).map(|a| (v[centre][a] - whole[centre][a]).powi(2)).sum::<f64>().sqrt();
+        (e / (0..3).map(|a| whole[centre][a].powi(2)).sum::<f64>().sqrt(), local.len())
+    };
+    let (e1, n1) = error(1);
+    let (e3, n3) = error(3);
+    let (e5, n5) = error(5);
+    let (e12, n12) = error(12);
+    eprintln!(
+        "relative error of the self-response: 1 ring {e1:.2e} ({n1} unknowns), 3 {e3:.2e} ({n3}), 5 {e5:.2e} ({n5}), 12 {e12:.2e} ({n12})"
+    );
+    assert!(n1 < n3 && n3 < n5 && n5 < n12);
+    // the near field is most of it, and the rest falls as the cavity's walls recede (a
+    // Stokeslet's 1/r: measured 8.3 % / 4.5 % at 1 / 3 rings)
+    assert!(e1 < 0.15 && e3 < 0.7 * e1 && e5 < 0.8 * e3, "{e1} {e3} {e5}");
+    assert_eq!(n12, flow.disc.dofs.n_free, "12 rings cover the 12³ box from its centre");
+    assert!(e12 < 1e-10, "{e12}");
+    // a seed outside the mesh is refused, naming the field
+    let err = LocalStokes::new(&flow, &[nodes], 1).unwrap_err().to_string();
+    assert!(err.contains("seeds"), "{err}");
+}

@@ -218,7 +218,9 @@ impl Simulation {
                 sim.counters.fluid_solves += 1;
                 let (mesh, spacing, tol) =
                     (&sim.flow.disc.mesh, options.marker_spacing, options.constraint_tol);
-                Some(RigidConstraint::for_cells(mesh, &cells, spacing, free.velocity, tol)?)
+                let mut c = RigidConstraint::for_cells(mesh, &cells, spacing, free.velocity, tol)?;
+                c.local_rings = options.local_mobility_rings;
+                Some(c)
             }
             _ => None,
         };

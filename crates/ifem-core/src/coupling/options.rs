@@ -69,7 +69,19 @@ pub struct StepOptions {
     /// default scene: µ_eff the same to 5 digits as at 1e-9, with 18–23 instead of 23–29 outer
     /// iterations per step).
     pub constraint_tol: f64,
+    /// Rigid cells: element rings of the local problem a per-shape mobility block is built on
+    /// ([`super::constraint::RigidConstraint::local_rings`]); `None`: the whole operator.
+    /// Default [`DEFAULT_LOCAL_RINGS`].
+    pub local_mobility_rings: Option<usize>,
 }
+
+/// Element rings around a cell's markers of the local problem its per-shape mobility block is
+/// built on. Measured on the Table 2 replica's 10-cell scene (17,220 nodes, 4 steps; the whole
+/// operator: 111 outer iterations, 793 Stokes solves, 40.8 s): 1 / 2 / 3 / 6 rings 103 / 104 /
+/// 106 / 109 iterations, 29.9 / 28.8 / 31.1 / 33.8 s, µ_eff the same to 1e-8 (the block ignores
+/// the other cells either way, and a cell's near field is most of its markers' mobility); 52,521
+/// nodes, 4 rings: 99 against 105 iterations, 2.9 against 7.1 minutes (2026-12-17).
+pub const DEFAULT_LOCAL_RINGS: usize = 2;
 
 impl Default for StepOptions {
     fn default() -> Self {
@@ -85,6 +97,7 @@ impl Default for StepOptions {
             form: StiffeningForm::Auto,
             marker_spacing: DEFAULT_MARKER_SPACING,
             constraint_tol: 1e-7,
+            local_mobility_rings: Some(DEFAULT_LOCAL_RINGS),
         }
     }
 }

@@ -311,6 +311,7 @@ impl Scene {
             max_volume_drift: self.time.max_volume_drift,
             form: self.time.stiffening_form,
             marker_spacing: self.time.marker_spacing,
+            local_mobility_rings: Some(self.time.local_mobility_rings),
             ..Default::default()
         }
     }

@@ -71,6 +71,11 @@ pub struct Time {
     /// Rigid cells: spacing of the markers on each cell's outer sheet, in units of the smallest
     /// element extent at the cells (dimensionless). Default 1.
     pub marker_spacing: f64,
+    /// Rigid cells: element rings of the local problem (the fluid operator within this many
+    /// element rings of a cell's markers, no-slip beyond) that a per-shape mobility block, the
+    /// outer solve's preconditioner, is built on (dimensionless integer). Default 2. It changes
+    /// the cost, not the answer.
+    pub local_mobility_rings: usize,
 }
 
 impl Default for Time {
@@ -88,6 +93,7 @@ impl Default for Time {
             max_steps: DEFAULT_MAX_STEPS,
             stiffening_form: StiffeningForm::Auto,
             marker_spacing: crate::coupling::options::DEFAULT_MARKER_SPACING,
+            local_mobility_rings: crate::coupling::options::DEFAULT_LOCAL_RINGS,
         }
     }
 }

@@ -2,9 +2,11 @@
 //! [`StokesFlow`]), and Navier–Stokes by Newton–Raphson ([`NavierStokesFlow`]), on a shared
 //! [`Discretization`].
 
+mod local;
 mod navier_stokes;
 mod stokes;
 
+pub use local::LocalStokes;
 pub use navier_stokes::{NavierStokesFlow, NewtonOptions, NewtonReport};
 pub use stokes::StokesFlow;
 

@@ -5,7 +5,7 @@
 
 use nalgebra::{Cholesky, DMatrix, DVector, Dyn, Rotation3, Vector3};
 
-use ifem_fluid::StokesFlow;
+use ifem_fluid::FluidError;
 
 use super::MOBILITY_FLOOR;
 use crate::CoreError;
@@ -96,11 +96,13 @@ impl Block {
     }
 
     /// Builds the block `M̃ / m₀ = W A⁻¹ Wᵀ / m₀ + ε` (dimensionless) of the markers at transfer
-    /// rows `rows` (cell 0's, or all cells' when `joint`; their `rotations`) and factors it, scaled
-    /// by the reference mobility `m0` (set from this block's mean self-mobility when unset).
+    /// rows `rows` (cell 0's, or all cells' when `joint`; their `rotations`) with the responses of
+    /// `fluid` (the whole operator's, or a local problem's) and factors it, scaled by the
+    /// reference mobility `m0` (set from this block's mean self-mobility when unset).
+    #[allow(clippy::too_many_arguments)]
     pub(super) fn build(
         m0: &mut Option<f64>,
-        flow: &StokesFlow,
+        fluid: Fluid<'_>,
         t: &Transfer,
         rows: &[usize],
         rotations: Vec<Rotation3<f64>>,
@@ -118,7 +120,7 @@ impl Block {
                     e
                 })
                 .collect();
-            for (j, v) in responses(flow, t, rows, &units)?.iter().enumerate() {
+            for (j, v) in responses(fluid, t, rows, &units)?.iter().enumerate() {
                 m.set_column(start + j, &DVector::from_column_slice(v));
             }
             *solves += k;
@@ -151,16 +153,28 @@ fn turned(turns: &[Rotation3<f64>], q: usize, r: &[f64], back: bool) -> Vec<f64>
     out
 }
 
+/// Nodal velocities (µm/s) for `nrhs` sets of nodal loads (pN) back to back, over mesh nodes
+/// `nodes`: [`ifem_fluid::StokesFlow::plain_response`] or a local problem's
+/// ([`ifem_fluid::problem::LocalStokes::response`]).
+#[derive(Clone, Copy)]
+pub(super) struct Fluid<'a> {
+    pub(super) nodes: usize,
+    pub(super) response: &'a Response<'a>,
+}
+
+/// Nodal velocities for `nrhs` sets of nodal loads ([`Fluid`]).
+pub(super) type Response<'a> = dyn Fn(&[[f64; 3]], usize) -> Result<Vec<[f64; 3]>, FluidError> + 'a;
+
 /// `W A⁻¹ Wᵀ f` for each of `forces` (pN, three per transfer row of `rows`, marker after marker):
-/// the velocities (µm/s) the markers' forces give at the markers, batched Stokes solves with the
-/// fixed operator, `BATCH` at a time.
+/// the velocities (µm/s) the markers' forces give at the markers, batched solves of `fluid`,
+/// `BATCH` at a time.
 pub(super) fn responses(
-    flow: &StokesFlow,
+    fluid: Fluid<'_>,
     t: &Transfer,
     rows: &[usize],
     forces: &[Vec<f64>],
 ) -> Result<Vec<Vec<f64>>, CoreError> {
-    let n_nodes = flow.disc.mesh.n_nodes();
+    let n_nodes = fluid.nodes;
     let mut out = Vec::with_capacity(forces.len());
     for batch in forces.chunks(BATCH) {
         let mut loads = vec![[0.0; 3]; n_nodes * batch.len()];
@@ -174,7 +188,7 @@ pub(super) fn responses(
                 }
             }
         }
-        let v = flow.plain_response(&loads, batch.len())?;
+        let v = (fluid.response)(&loads, batch.len())?;
         for j in 0..batch.len() {
             let wv = interpolate_rows(t, rows, &v[j * n_nodes..(j + 1) * n_nodes]);
             out.push(wv.into_iter().flatten().collect());
@@ -190,6 +204,15 @@ pub(super) fn add_spread(t: &Transfer, row: usize, f: [f64; 3], loads: &mut [[f6
             loads[j][a] += w * f[a];
         }
     }
+}
+
+/// The fluid nodes transfer rows `rows` interpolate from (eq. 18's supports).
+pub(super) fn support_nodes(t: &Transfer, rows: &[usize]) -> Vec<usize> {
+    let mut nodes: Vec<usize> =
+        rows.iter().flat_map(|&i| t.w.outer_view(i).expect("row").indices().to_vec()).collect();
+    nodes.sort_unstable();
+    nodes.dedup();
+    nodes
 }
 
 /// Velocity at transfer rows `rows` from nodal values `v` (masters first).

@@ -22,11 +22,13 @@
 //!
 //! the loads linearized about `U*`, the bodies' step alone with the block's resistance
 //! (`S U* + g = F̄`, [`super::body_step`]: the minimizing movement, `F̄` its loads, `J₊` the
-//! positive part of their stiffness at its end), solved by FGMRES, one Stokes solve with the fixed `A` per product, with the block
-//! preconditioner of the rigid-body immersed codes (Kallemov et al. 2016; IBAMR's
-//! CIBSaddlePointSolver): per cell the dense `M̃_c = W_c A⁻¹ W_cᵀ + δ` (3 solves per marker,
-//! batched; over all cells' markers at once while that is small, else for one cell and rotated
-//! into each; rebuilt when the iterations it costs beyond a fresh one's outweigh a rebuild), then
+//! positive part of their stiffness at its end), solved by FGMRES, one Stokes solve with the
+//! fixed `A` per product, with the block preconditioner of the rigid-body immersed codes
+//! (Kallemov et al. 2016; IBAMR's CIBSaddlePointSolver): per cell the dense
+//! `M̃_c = W_c A⁻¹ W_cᵀ + δ` (3 solves per marker, batched; over all cells' markers at once
+//! while that is small, else for one cell, from a local problem around it ([`LocalStokes`]),
+//! and rotated into each; rebuilt when the iterations it costs beyond a fresh one's outweigh a
+//! rebuild), then
 //! the exact body step `U = (Kᵀ M̃⁻¹ K + h J₊)⁻¹ (F − Kᵀ M̃⁻¹ r)`. The unknowns are scaled to
 //! velocities, `(m₀ λ, V, R Ω)` with `R` the markers' RMS arm, so one relative tolerance means the
 //! same in both rows. The previous step's solution is the initial guess.
@@ -40,6 +42,7 @@ use std::cell::{Cell, RefCell};
 
 use nalgebra::{DMatrix, DVector, Rotation3, Vector3, Vector6};
 
+use ifem_fluid::problem::LocalStokes;
 use ifem_fluid::{Mesh, StokesFlow};
 use ifem_linalg::krylov::{Fgmres, FnOperator, GmresOptions};
 
@@ -50,7 +53,7 @@ pub use markers::select_markers;
 
 use markers::extents_near;
 pub use mobility::BlockState;
-use mobility::{Block, add_spread, interpolate_rows, responses};
+use mobility::{Block, Fluid, add_spread, interpolate_rows, responses, support_nodes};
 
 use super::body_step::{self, Loads, NoMovement};
 use crate::CoreError;
@@ -131,6 +134,10 @@ pub struct ConstraintStats {
     /// Sub-steps the bodies' step was split into.
     #[serde(default)]
     pub body_substeps: usize,
+    /// Solves of the local problem a per-shape block was built with
+    /// ([`RigidConstraint::local_rings`]; not counted in `stokes_solves`).
+    #[serde(default)]
+    pub local_solves: usize,
 }
 
 /// The solution of one step: the markers' forces on the fluid and every cell's rigid velocity.
@@ -157,6 +164,11 @@ pub struct RigidConstraint {
     /// Largest outer size (3 × markers × cells) for which the mobility block is built over all
     /// cells at once; above, one block per shape, rotated into each cell. Default [`JOINT_MAX`].
     pub joint_max: usize,
+    /// A per-shape block from a local problem ([`LocalStokes`]: the operator on the unknowns
+    /// within this many element rings of the cell's markers' supports, no-slip beyond) instead
+    /// of the whole operator; `None`: the whole operator. The block only preconditions the outer
+    /// solve, so the answer is the same either way.
+    pub local_rings: Option<usize>,
     /// Reference mobility m₀ (µm/(pN·s)): the markers' mean self-mobility when first built.
     m0: Option<f64>,
     /// The cell-free velocity `u₀` on the fluid masters.
@@ -233,6 +245,7 @@ impl RigidConstraint {
             spacing,
             tol,
             joint_max: JOINT_MAX,
+            local_rings: None,
             m0: None,
             free_flow,
             block: None,
@@ -358,22 +371,29 @@ impl RigidConstraint {
         let nc = frames.len();
         let mut solves = 0;
         let rebuilt = self.block.is_none();
+        let plain = |l: &[[f64; 3]], n: usize| flow.plain_response(l, n);
+        let whole = Fluid { nodes: flow.disc.mesh.n_nodes(), response: &plain };
+        let mut local_solves = 0;
         let block = match self.block.take() {
             Some(b) => b,
             None if nc * 3 * q <= self.joint_max => {
                 let rows: Vec<usize> = frames.iter().flat_map(|f| f.rows.iter().copied()).collect();
                 let rotations = frames.iter().map(|f| f.rotation).collect();
-                Block::build(&mut self.m0, flow, t, &rows, rotations, true, &mut solves)?
+                Block::build(&mut self.m0, whole, t, &rows, rotations, true, &mut solves)?
             }
-            None => Block::build(
-                &mut self.m0,
-                flow,
-                t,
-                &frames[0].rows,
-                vec![frames[0].rotation],
-                false,
-                &mut solves,
-            )?,
+            None => {
+                let (rows, rotations) = (&frames[0].rows, vec![frames[0].rotation]);
+                match self.local_rings {
+                    Some(rings) => {
+                        let local = LocalStokes::new(flow, &support_nodes(t, rows), rings)
+                            .map_err(CoreError::from)?;
+                        let respond = |l: &[[f64; 3]], n: usize| local.response(flow, l, n);
+                        let fluid = Fluid { nodes: whole.nodes, response: &respond };
+                        Block::build(&mut self.m0, fluid, t, rows, rotations, false, &mut local_solves)?
+                    }
+                    None => Block::build(&mut self.m0, whole, t, rows, rotations, false, &mut solves)?,
+                }
+            }
         };
         let m0 = block.m0;
         let lam_len = nc * 3 * q;
@@ -482,7 +502,7 @@ impl RigidConstraint {
             products.set(products.get() + 1);
             // fluid: M λ = W A⁻¹ Wᵀ λ, λ = x/m₀
             let lam: Vec<f64> = x[..lam_len].iter().map(|l| l / m0).collect();
-            let wv = match responses(flow, t, &all_rows, &[lam]) {
+            let wv = match responses(whole, t, &all_rows, &[lam]) {
                 Ok(mut v) => v.remove(0),
                 Err(e) => {
                     failure.borrow_mut().get_or_insert(e);
@@ -568,6 +588,7 @@ impl RigidConstraint {
                 rebuilt,
                 body_iterations: movement.iterations,
                 body_substeps: movement.substeps,
+                local_solves,
             },
         })
     }
