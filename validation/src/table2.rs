@@ -108,7 +108,7 @@ pub fn markdown(runs: &[Run]) -> Result<String> {
     writeln!(md, "\n#### The paper's Table 2: ten cells at 0.5 1/s on its four meshes (committed runs)\n")?;
     writeln!(
         md,
-        "Read from `validation/table2/runs/` (see its README for the set-up, the step error and the reading): printed parameters, dt = 0.05 s for 0.2 s, uniform meshes with the paper's node and element counts, direct solves (the element viscosity's: iterative); µ_eff in poise (plasma 0.01).\n"
+        "Read from `validation/table2/runs/` (see its README for the set-up, the step error and the reading): printed parameters, dt = 0.05 s for 0.2 s, uniform meshes with the paper's node and element counts, direct solves (the element viscosity's and the rigid cells' at 172,081 nodes: iterative); µ_eff in poise (plasma 0.01).\n"
     )?;
     let titles: Vec<&str> = HOLDINGS.iter().map(|h| h.1).collect();
     writeln!(md, "| fluid nodes | paper | {} | run, peak RSS |", titles.join(" | "))?;
@@ -169,6 +169,12 @@ mod tests {
                 None => assert_eq!(cols[3 + k], "not run", "{row}"),
             }
         }
-        assert!(md.contains("| 172081 | 0.126 | not run | not run | not run | – |"), "{md}");
+        // the finest mesh: rigid cells only (iterative inner solves, the block from a local problem)
+        assert!(
+            md.contains(
+                "| 172081 | 0.126 | 0.0182 (1.823 ×) | not run | not run | rigid-cells: 2913 s, 3.9 GiB |"
+            ),
+            "{md}"
+        );
     }
 }

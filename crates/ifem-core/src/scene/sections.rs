@@ -74,7 +74,8 @@ pub struct Time {
     /// Rigid cells: element rings of the local problem (the fluid operator within this many
     /// element rings of a cell's markers, no-slip beyond) that a per-shape mobility block, the
     /// outer solve's preconditioner, is built on (dimensionless integer). Default 2. It changes
-    /// the cost, not the answer.
+    /// the cost; the answer only where cells aggregate, at the order of the loads'
+    /// linearization (µ_eff 8e-5 relative on the default rouleau with per-shape blocks).
     pub local_mobility_rings: usize,
 }
 

@@ -166,8 +166,10 @@ pub struct RigidConstraint {
     pub joint_max: usize,
     /// A per-shape block from a local problem ([`LocalStokes`]: the operator on the unknowns
     /// within this many element rings of the cell's markers' supports, no-slip beyond) instead
-    /// of the whole operator; `None`: the whole operator. The block only preconditions the outer
-    /// solve, so the answer is the same either way.
+    /// of the whole operator; `None`: the whole operator. The block preconditions the outer
+    /// solve and gives the bodies' step its resistance: without cell loads the answer is the
+    /// same; with aggregation the loads are linearized about that step's `U*`, so it moves at
+    /// the linearization's order (default rouleau, per-shape blocks: µ_eff 8e-5, E_ad 0.5 %).
     pub local_rings: Option<usize>,
     /// Reference mobility m₀ (µm/(pN·s)): the markers' mean self-mobility when first built.
     m0: Option<f64>,
@@ -376,22 +378,24 @@ impl RigidConstraint {
         let mut local_solves = 0;
         let block = match self.block.take() {
             Some(b) => b,
-            None if nc * 3 * q <= self.joint_max => {
-                let rows: Vec<usize> = frames.iter().flat_map(|f| f.rows.iter().copied()).collect();
-                let rotations = frames.iter().map(|f| f.rotation).collect();
-                Block::build(&mut self.m0, whole, t, &rows, rotations, true, &mut solves)?
-            }
             None => {
-                let (rows, rotations) = (&frames[0].rows, vec![frames[0].rotation]);
-                match self.local_rings {
+                // over every cell's markers while small, else cell 0's (the shape's)
+                let joint = nc * 3 * q <= self.joint_max;
+                let covered = if joint { &frames[..] } else { &frames[..1] };
+                let rows: Vec<usize> = covered.iter().flat_map(|f| f.rows.iter().copied()).collect();
+                let rotations = covered.iter().map(|f| f.rotation).collect();
+                // the joint block stays on the whole operator: fresh, it is exact (1 outer
+                // iteration on the default rouleau against 3 from a local problem, whose
+                // cheaper columns saved 4 of 31 s)
+                match self.local_rings.filter(|_| !joint) {
                     Some(rings) => {
-                        let local = LocalStokes::new(flow, &support_nodes(t, rows), rings)
+                        let local = LocalStokes::new(flow, &support_nodes(t, &rows), rings)
                             .map_err(CoreError::from)?;
                         let respond = |l: &[[f64; 3]], n: usize| local.response(flow, l, n);
                         let fluid = Fluid { nodes: whole.nodes, response: &respond };
-                        Block::build(&mut self.m0, fluid, t, rows, rotations, false, &mut local_solves)?
+                        Block::build(&mut self.m0, fluid, t, &rows, rotations, joint, &mut local_solves)?
                     }
-                    None => Block::build(&mut self.m0, whole, t, rows, rotations, false, &mut solves)?,
+                    None => Block::build(&mut self.m0, whole, t, &rows, rotations, joint, &mut solves)?,
                 }
             }
         };
