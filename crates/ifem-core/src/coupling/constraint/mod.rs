@@ -40,17 +40,19 @@
 
 use std::cell::{Cell, RefCell};
 
-use nalgebra::{DMatrix, DVector, Rotation3, Vector3, Vector6};
+use nalgebra::{DMatrix, DVector, Rotation3, Vector3};
 
 use ifem_fluid::problem::LocalStokes;
 use ifem_fluid::{Mesh, StokesFlow};
 use ifem_linalg::krylov::{Fgmres, FnOperator, GmresOptions};
 
+mod frame;
 mod markers;
 mod mobility;
 
 pub use markers::select_markers;
 
+use frame::CellFrame;
 use markers::extents_near;
 pub use mobility::BlockState;
 use mobility::{Block, Fluid, add_spread, interpolate_rows, responses, support_nodes};
@@ -193,37 +195,6 @@ pub struct ConstraintState {
     last: Option<Vec<f64>>,
     fresh_iterations: Option<usize>,
     excess: usize,
-}
-
-/// The per-step geometry of one cell: its markers' arms and the scaled rigid map.
-struct CellFrame {
-    rows: Vec<usize>,
-    arms: Vec<Vector3<f64>>,
-    radius: f64,
-    rotation: Rotation3<f64>,
-}
-
-impl CellFrame {
-    /// `K' U' = V + (Ω' / R) × r` at marker `q`, `U' = (V, R Ω)`.
-    fn rigid(&self, q: usize, u: &[f64]) -> Vector3<f64> {
-        let v = Vector3::new(u[0], u[1], u[2]);
-        let w = Vector3::new(u[3], u[4], u[5]) / self.radius;
-        v + w.cross(&self.arms[q])
-    }
-
-    /// `K'ᵀ s`: the net force and the torque over R of marker values `s`.
-    fn reduce(&self, s: &[f64]) -> Vector6<f64> {
-        let mut out = Vector6::zeros();
-        for (q, r) in self.arms.iter().enumerate() {
-            let f = Vector3::new(s[3 * q], s[3 * q + 1], s[3 * q + 2]);
-            let t = r.cross(&f) / self.radius;
-            for a in 0..3 {
-                out[a] += f[a];
-                out[3 + a] += t[a];
-            }
-        }
-        out
-    }
 }
 
 impl RigidConstraint {
