@@ -106,10 +106,9 @@ impl StepOptions {
     /// The fluid solver's options for this step: with rigid cells at markers, `auto` keeps the
     /// direct path whenever the factor fits in memory (it still falls back to the iterative one
     /// when it does not), whatever the number of unknowns. That step needs one Stokes solve per
-    /// column of the mobility block and per outer iteration, which a kept factor makes back
-    /// substitutions: on the Table 2 replica's 52,521-node mesh (189,599 unknowns, above the
-    /// general cut-off) the direct run took 7.1 minutes, where the 1,359 block columns alone
-    /// would take ~2 hours of iterative solves (~5.8 s each; `validation/table2/README.md`).
+    /// outer iteration (and, for a joint mobility block, per block column), which a kept factor
+    /// makes back substitutions: 1.3–2.9 s each at 88,200 nodes against ~16 s iterative
+    /// (`benches/RESULTS.md`, Table 1 on both paths).
     pub fn fluid_solver(&self, solver: &SolverOptions) -> SolverOptions {
         let mut s = solver.clone();
         if self.form == StiffeningForm::RigidCells && s.kind == SolverKind::Auto {

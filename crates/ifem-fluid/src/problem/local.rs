@@ -1,8 +1,8 @@
 //! A local Stokes problem: the plain operator's principal sub-block on the unknowns within a
 //! number of element rings of some nodes, every other unknown held at zero (a no-slip,
 //! zero-pressure cavity around them), factored directly. Its response approximates the whole
-//! operator's near the nodes, from below (the cavity's walls take up part of the flow): cheap
-//! enough to build a rigid cell's markers' mobility on a mesh whose global factor does not fit
+//! operator's near the nodes (a point force's own velocity within 8.3 / 4.5 / 3.3 % at 1 / 3 / 5
+//! rings on a 12³ box, test `a_local_problem_approaches_…`): cheap enough to build a rigid cell's markers' mobility on a mesh whose global factor does not fit
 //! (DESIGN §4; Kallemov et al. 2016 precondition with such an approximate mobility).
 
 use ifem_linalg::{CsMat, DirectOptions, DirectSolver, FactorKind};
@@ -86,11 +86,6 @@ impl LocalStokes {
     /// Whether the local problem has no unknown (never, once built).
     pub fn is_empty(&self) -> bool {
         self.free.is_empty()
-    }
-
-    /// Bytes of its factor.
-    pub fn factor_bytes(&self) -> usize {
-        self.solver.stats().factor_bytes.unwrap_or(0)
     }
 
     /// The velocity response of the local problem to `nrhs` sets of nodal loads stored back to
