@@ -4,7 +4,10 @@
 //!
 //! - Reynolds numbers `Re = ρ U L / μ` (box: U0 = γ̇H/2, L = H; tube: ū, D) and
 //!   `Re_p = ρ γ̇ a² / μ` (particle; in a tube γ̇ = 4ū/R, the wall shear rate of plasma);
-//! - capillary number `Ca = μ γ̇ / G` (viscous over elastic stress);
+//! - capillary number `Ca = μ γ̇ a / G_s` (viscous stress × a over the membrane's shear
+//!   modulus G_s = G t, t the shell thickness): the cell's strain under shear;
+//! - adhesion-deformation number `De / G_s` (adhesion energy per area over G_s): the strain
+//!   adhesion imposes;
 //! - adhesion number `Ad = De / (μ γ̇ a)` (adhesion energy per area over viscous stress × a);
 //! - buoyancy number `Bu = |Δρ| g a / (μ γ̇)`;
 //! - stiffness number `St = Δt G / μ` (Δt over the elastic relaxation time μ/G): an explicit
@@ -29,8 +32,10 @@ pub struct Numbers {
     pub reynolds: f64,
     /// Particle Reynolds number ρ γ̇ a² / μ.
     pub particle_reynolds: f64,
-    /// Capillary number μ γ̇ / G.
+    /// Capillary number μ γ̇ a / G_s.
     pub capillary: f64,
+    /// Adhesion-deformation number De / G_s (0 without aggregation).
+    pub adhesion_deformation: f64,
     /// Adhesion number De / (μ γ̇ a) (0 without aggregation).
     pub adhesion: f64,
     /// Buoyancy number |Δρ| g a / (μ γ̇).
@@ -46,6 +51,9 @@ pub struct Effects {
     pub elasticity: bool,
     /// Cell–cell aggregation (eq. 15).
     pub aggregation: bool,
+    /// The cells deform (Ca or De/G_s above [`DEFORMATION_LIMIT`]): under the `auto` stiffening
+    /// form the step is the implicit elastic one; otherwise the cells are rigid for all purposes.
+    pub deformation: bool,
     /// Buoyancy.
     pub gravity: bool,
     /// Time integration of the coupling.
@@ -58,6 +66,11 @@ pub struct Effects {
 const RE_LIMIT: f64 = 0.1;
 const SMALL: f64 = 1e-3;
 
+/// Largest strain number (Ca or De/G_s) at which the cells count as rigid: their strain under
+/// shear or adhesion is below 0.1 %. The printed presets sit at Ca ~ 1e-7, De/G_s ~ 4e-5; the
+/// physiological cell at 10 1/s at Ca ≈ 9e-3, with the coarse-grained Morse at De/G_s ≈ 0.8.
+pub const DEFORMATION_LIMIT: f64 = 1e-3;
+
 impl Numbers {
     /// The numbers of `scene`.
     pub fn of(scene: &Scene) -> Result<Self, CoreError> {
@@ -65,15 +78,17 @@ impl Numbers {
         let mu = scene.flow.viscosity_pa_s;
         let g_rate = scene.shear_rate_scale();
         let (u, l) = scene.reynolds_scales();
-        let a = scene.cells.radius_um;
+        let a = scene.cells.radius();
         let m = scene.material()?;
         let shear_modulus = m.shear_modulus();
+        let g_s = scene.cells.membrane_shear_modulus()?;
         let de = scene.aggregation.as_ref().map_or(0.0, |a| a.de_uj_per_m2);
         let drho = (scene.cells.density_g_cm3 - scene.flow.density_g_cm3).abs() * 1e-9;
         Ok(Self {
             reynolds: rho * u * l / mu,
             particle_reynolds: rho * g_rate * a * a / mu,
-            capillary: mu * g_rate / shear_modulus,
+            capillary: mu * g_rate * a / g_s,
+            adhesion_deformation: de / g_s,
             adhesion: de / (mu * g_rate * a),
             buoyancy: drho * GRAVITY_UM_S2 * a / (mu * g_rate),
             stiffness: scene.time.dt_s * shear_modulus / mu,
@@ -86,8 +101,14 @@ impl Effects {
     pub fn resolve(scene: &Scene, n_cells: usize) -> Result<(Self, Numbers), CoreError> {
         let n = Numbers::of(scene)?;
         let mut reasons = vec![format!(
-            "Re = {:.2e}, Re_p = {:.2e}, Ca = {:.2e}, Ad = {:.2e}, Bu = {:.2e}, St = Δt·G/μ = {:.2e}",
-            n.reynolds, n.particle_reynolds, n.capillary, n.adhesion, n.buoyancy, n.stiffness
+            "Re = {:.2e}, Re_p = {:.2e}, Ca = μγ̇a/G_s = {:.2e}, De/G_s = {:.2e}, Ad = {:.2e}, Bu = {:.2e}, St = Δt·G/μ = {:.2e}",
+            n.reynolds,
+            n.particle_reynolds,
+            n.capillary,
+            n.adhesion_deformation,
+            n.adhesion,
+            n.buoyancy,
+            n.stiffness
         )];
         let cells = n_cells > 0;
         let (elasticity, aggregation, gravity) = match &scene.effects {
@@ -185,6 +206,21 @@ impl Effects {
             }
             (_, i) => format!("integrator {i:?} (set in the scene)"),
         });
-        Ok((Self { elasticity, aggregation, gravity, integrator, reasons }, n))
+        let strain = n.capillary.max(if aggregation { n.adhesion_deformation } else { 0.0 });
+        let deformation = elasticity && strain > DEFORMATION_LIMIT;
+        if elasticity {
+            reasons.push(if deformation {
+                format!(
+                    "deformation on: Ca = {:.2e}, De/G_s = {:.2e} (max {strain:.2e} > {DEFORMATION_LIMIT}); auto holding: the implicit elastic step",
+                    n.capillary, n.adhesion_deformation
+                )
+            } else {
+                format!(
+                    "rigid cells: Ca = {:.2e}, De/G_s = {:.2e} ≤ {DEFORMATION_LIMIT} (strain below 0.1 %)",
+                    n.capillary, n.adhesion_deformation
+                )
+            });
+        }
+        Ok((Self { elasticity, aggregation, deformation, gravity, integrator, reasons }, n))
     }
 }

@@ -250,6 +250,20 @@ pub enum Divergence {
         /// The last stability number and α when they say the step was unstable.
         unstable: Option<(f64, f64)>,
     },
+    /// The implicit elastic step's Newton iteration did not reach its tolerance.
+    #[error(
+        "the implicit elastic step did not converge at dt = {dt} s: max |R| = {residual:.3e} µm > {tol:.3e} µm after {newton} Newton iterations; reduce time.dt_s"
+    )]
+    Unconverged {
+        /// Newton iterations done.
+        newton: usize,
+        /// Final max |R| (µm).
+        residual: f64,
+        /// Tolerance (µm).
+        tol: f64,
+        /// The step (s).
+        dt: f64,
+    },
     /// The solid failed (a cell torn inside out) while the last stability number was ≥ 2.
     #[error("{error}: {}", unstable_reason(*.stability, *.alpha))]
     Torn {

@@ -38,7 +38,8 @@ fn two_spheres(form: StiffeningForm, agg: Option<(ifem_aggregation::Morse, f64)>
     let model = sphere_model(3.0);
     let spec = CellSpec {
         model,
-        material: MooneyRivlin::preset(Stiffness::Hardened),
+        material: MooneyRivlin::preset(Stiffness::Hardened).into(),
+        area_volume: None,
         placements: vec![
             Placement::new([12.0 - 3.0 - gap / 2.0, 0.8, 0.0], [0.0, 0.0, 1.0]).unwrap(),
             Placement::new([12.0 + 3.0 + gap / 2.0, -0.8, 0.0], [0.0, 1.0, 0.0]).unwrap(),
@@ -292,7 +293,8 @@ fn a_bad_marker_spacing_is_refused_naming_the_field() {
     for spacing in [0.0, -1.0, f64::NAN, 100.0] {
         let spec = CellSpec {
             model: model.clone(),
-            material: MooneyRivlin::preset(Stiffness::Hardened),
+            material: MooneyRivlin::preset(Stiffness::Hardened).into(),
+            area_volume: None,
             placements: vec![Placement::new([12.0, 0.0, 0.0], [0.0, 0.0, 1.0]).unwrap()],
             elasticity: true,
             buoyancy: 0.0,
@@ -324,7 +326,8 @@ fn doublet_energy(dt: f64, end: f64) -> (f64, usize) {
         Arc::new(CellModel::new(MembraneParams { shape, target_nodes: 500, ..Default::default() }).unwrap());
     let spec = CellSpec {
         model,
-        material: MooneyRivlin::preset(Stiffness::Normal),
+        material: MooneyRivlin::preset(Stiffness::Normal).into(),
+        area_volume: None,
         placements: vec![
             Placement::new([12.0, -1.6, 0.0], [0.0, 1.0, 0.0]).unwrap(),
             Placement::new([12.0, 1.6, 0.0], [0.0, 1.0, 0.0]).unwrap(),
@@ -367,7 +370,8 @@ fn a_step_that_carries_a_cell_too_far_stops_the_run() {
     let model = sphere_model(3.0);
     let spec = CellSpec {
         model,
-        material: MooneyRivlin::preset(Stiffness::Hardened),
+        material: MooneyRivlin::preset(Stiffness::Hardened).into(),
+        area_volume: None,
         placements: vec![Placement::new([12.0, 0.8, 0.0], [0.0, 0.0, 1.0]).unwrap()],
         elasticity: true,
         buoyancy: 0.0,

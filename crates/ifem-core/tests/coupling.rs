@@ -29,7 +29,8 @@ fn small_cell(shape: EvansFung) -> Arc<CellModel> {
 fn spec(model: &Arc<CellModel>, material: MooneyRivlin, placements: Vec<Placement>) -> CellSpec {
     CellSpec {
         model: model.clone(),
-        material,
+        material: material.into(),
+        area_volume: None,
         placements,
         elasticity: true,
         buoyancy: 0.0,

@@ -7,10 +7,12 @@
 //! Mooney–Rivlin energy is frame invariant, so a rigidly placed cell is stress free and one
 //! [`ifem_rkpm::solid::MeshfreeSolid`] serves every cell.
 
+mod material;
 mod model;
 mod placement;
 mod set;
 
+pub use material::CellMaterial;
 pub use model::CellModel;
 pub use placement::{Placement, check_cells_fit};
 pub use set::{CellSet, CellSpec, Forces, RigidLoads, Tether, move_particles};

@@ -10,11 +10,12 @@ use rayon::prelude::*;
 
 use ifem_aggregation::surface_force::ForceJacobian;
 use ifem_aggregation::{Morse, Surface, SurfaceInteraction};
-use ifem_rkpm::material::{Material, MooneyRivlin};
+use ifem_rkpm::cell::{AreaVolume, RankOne};
+use ifem_rkpm::material::Material;
 use ifem_rkpm::solid::{BlockSparse, Parallelism};
 
 use crate::CoreError;
-use crate::cells::{CellModel, Placement};
+use crate::cells::{CellMaterial, CellModel, Placement};
 
 /// Elastic forces and energy of one cell.
 type CellForce = (Vec<Vector3<f64>>, f64);
@@ -24,7 +25,11 @@ pub struct CellSpec {
     /// Shared reference cell.
     pub model: Arc<CellModel>,
     /// Material of every cell.
-    pub material: MooneyRivlin,
+    pub material: CellMaterial,
+    /// The global area and volume constraints of every cell (physiological cells,
+    /// [`ifem_rkpm::cell::PhysiologicalCell::penalty`]), built on `model`'s membrane; `None`: the
+    /// shell alone (the paper's cells).
+    pub area_volume: Option<AreaVolume>,
     /// Where the cells start.
     pub placements: Vec<Placement>,
     /// Elastic forces on (off: the cells are passive markers of the flow).
@@ -54,7 +59,9 @@ pub struct CellSet {
     /// Shared reference cell.
     pub model: Arc<CellModel>,
     /// Material of every cell.
-    pub material: MooneyRivlin,
+    pub material: CellMaterial,
+    /// Each cell's area and volume constraints with its own multipliers (empty: none).
+    pub penalties: Vec<Arc<AreaVolume>>,
     /// Particle positions of each cell (µm, unwrapped).
     pub positions: Vec<Vec<Point3<f64>>>,
     /// Elastic forces on.
@@ -88,17 +95,19 @@ pub struct RigidLoads {
     pub stiffness: Option<Vec<f64>>,
 }
 
-/// The stiffness of the solid forces at one configuration, `K = K_el + K_tethers − Sᵀ J_agg S`
-/// (force increment `−K s` for a particle displacement `s`).
+/// The stiffness of the solid forces at one configuration, `K = K_el + K_AV + K_tethers −
+/// Sᵀ J_agg S` (force increment `−K s` for a particle displacement `s`; `K_AV` the area and
+/// volume constraints' Hessian, a sparse part and two rank-one terms per cell).
 pub struct SolidStiffness {
     tangents: Vec<BlockSparse>,
+    penalties: Vec<(BlockSparse, [RankOne; 2])>,
     aggregation: Option<ForceJacobian>,
 }
 
 impl CellSet {
     /// Places the cells of `spec` and tethers the particles of anchored ones.
     pub fn new(spec: CellSpec) -> Result<Self, CoreError> {
-        let CellSpec { model, material, placements, elasticity, buoyancy, anchors } = spec;
+        let CellSpec { model, material, area_volume, placements, elasticity, buoyancy, anchors } = spec;
         let positions: Vec<_> = placements.iter().map(|p| model.place(p)).collect();
         let g = material.shear_modulus();
         let n = model.n_nodes();
@@ -114,7 +123,19 @@ impl CellSet {
                 }
             }
         }
-        Ok(Self { model, material, positions, elasticity, buoyancy, tethers })
+        if let Some(p) = &area_volume {
+            if p.n_nodes() != n {
+                return Err(CoreError::invalid(
+                    "cells.area_volume",
+                    format!("built on {} particles, the cell has {n}", p.n_nodes()),
+                ));
+            }
+        }
+        let penalties = match area_volume {
+            Some(p) => vec![Arc::new(p); positions.len()],
+            None => Vec::new(),
+        };
+        Ok(Self { model, material, penalties, positions, elasticity, buoyancy, tethers })
     }
 
     /// Number of cells.
@@ -147,9 +168,15 @@ impl CellSet {
             let per_cell: Result<Vec<CellForce>, CoreError> = self
                 .positions
                 .par_iter()
-                .map(|x| {
-                    let f = model.solid.elastic_force(&self.material, x, Parallelism::Serial)?;
-                    let e = model.solid.energy(&self.material, x, Parallelism::Serial)?;
+                .enumerate()
+                .map(|(c, x)| {
+                    let mut f = model.solid.elastic_force(&self.material, x, Parallelism::Serial)?;
+                    let mut e = model.solid.energy(&self.material, x, Parallelism::Serial)?;
+                    if let Some(p) = self.penalties.get(c) {
+                        let s = p.state(x)?;
+                        e += s.energy;
+                        f.iter_mut().zip(&s.force).for_each(|(a, g)| *a -= g);
+                    }
                     Ok((f, e))
                 })
                 .collect();
@@ -226,7 +253,16 @@ impl CellSet {
         } else {
             Ok(Vec::new())
         };
-        Ok(SolidStiffness { tangents: tangents?, aggregation: self.aggregation_jacobian(agg)? })
+        let penalties: Result<Vec<_>, CoreError> = if self.elasticity {
+            self.penalties.par_iter().zip(&self.positions).map(|(p, x)| Ok(p.hessian(x)?)).collect()
+        } else {
+            Ok(Vec::new())
+        };
+        Ok(SolidStiffness {
+            tangents: tangents?,
+            penalties: penalties?,
+            aggregation: self.aggregation_jacobian(agg)?,
+        })
     }
 
     /// The aggregation's Jacobian at the current outer surfaces (`None` without aggregation).
@@ -246,7 +282,15 @@ impl CellSet {
         let mut out = vec![[0.0; 3]; s.len()];
         for (c, tan) in k.tangents.iter().enumerate() {
             let sc: Vec<Vector3<f64>> = s[c * n..(c + 1) * n].iter().map(|a| Vector3::from(*a)).collect();
-            for (i, kv) in tan.mul_vec(&sc)?.iter().enumerate() {
+            let mut kv = tan.mul_vec(&sc)?;
+            if let Some((sparse, rank_one)) = k.penalties.get(c) {
+                kv.iter_mut().zip(sparse.mul_vec(&sc)?).for_each(|(a, b)| *a += b);
+                for (coef, u) in rank_one {
+                    let dot: f64 = u.iter().zip(&sc).map(|(a, b)| a.dot(b)).sum();
+                    kv.iter_mut().zip(u).for_each(|(a, b)| *a += b * (coef * dot));
+                }
+            }
+            for (i, kv) in kv.iter().enumerate() {
                 out[c * n + i] = [kv.x, kv.y, kv.z];
             }
         }
@@ -279,6 +323,21 @@ impl CellSet {
         Ok(out)
     }
 
+    /// Each cell's relative area and volume errors of its constraints, `(A/A0 − 1, V/V0 − 1)`
+    /// (empty without them).
+    pub fn area_volume_errors(&self) -> Result<Vec<(f64, f64)>, CoreError> {
+        self.penalties.iter().zip(&self.positions).map(|(p, x)| Ok(p.errors(x)?)).collect()
+    }
+
+    /// The augmented-Lagrangian update of every cell's multipliers at the present positions
+    /// (after a converged step): λ ← the tension and pressure there.
+    pub fn update_multipliers(&mut self) -> Result<(), CoreError> {
+        for (p, x) in self.penalties.iter_mut().zip(&self.positions) {
+            Arc::make_mut(p).update_multipliers(x)?;
+        }
+        Ok(())
+    }
+
     /// Moves every cell's particles with the velocities `v` (cell after cell) over `h`; returns
     /// each cell's rigid angular velocity.
     pub fn advance(&mut self, v: &[[f64; 3]], h: f64) -> Vec<[f64; 3]> {
@@ -305,7 +364,11 @@ impl CellSet {
         agg: Option<&SurfaceInteraction<Morse>>,
         f: &[[f64; 3]],
     ) -> Result<Vec<f64>, CoreError> {
-        let k = SolidStiffness { tangents: Vec::new(), aggregation: self.aggregation_jacobian(agg)? };
+        let k = SolidStiffness {
+            tangents: Vec::new(),
+            penalties: Vec::new(),
+            aggregation: self.aggregation_jacobian(agg)?,
+        };
         let (n, nc) = (self.model.n_nodes(), self.len());
         let centres: Vec<Point3<f64>> = self.positions.iter().map(|x| self.model.center(x)).collect();
         let arm = |c: usize, p: usize| self.positions[c][p] - centres[c];

@@ -37,6 +37,9 @@ pub enum Implicit {
     /// Rigid cells held by the no-slip constraint at their markers ([`super::constraint`]):
     /// `B = A`, prepared once.
     RigidCells,
+    /// Deformable cells, backward Euler in the particle positions ([`super::elastic_step`]):
+    /// `B = A`, prepared once.
+    ImplicitElastic,
     /// κ_e = α Δt G ψ_e on the elements the particles' supports touch (with the tethers' drag).
     ElementViscosity {
         /// Shear modulus G of the cells (Pa); `None`: passive cells, only the tethers' drag.
@@ -48,12 +51,14 @@ pub enum Implicit {
 
 impl Implicit {
     /// How the cells are held, as the run's summary names it: `"rigid-cells"`, `"rigid-tie"`,
-    /// `"element-viscosity"` or `"none"` (the scene's `time.stiffening_form` values).
+    /// `"element-viscosity"`, `"implicit-elastic"` or `"none"` (the scene's
+    /// `time.stiffening_form` values).
     pub fn holding(&self) -> &'static str {
         match self {
             Implicit::None => "none",
             Implicit::RigidTie { .. } => "rigid-tie",
             Implicit::RigidCells => "rigid-cells",
+            Implicit::ImplicitElastic => "implicit-elastic",
             Implicit::ElementViscosity { .. } => "element-viscosity",
         }
     }
@@ -68,6 +73,13 @@ impl Implicit {
     ) -> Result<Self, CoreError> {
         let tied = match options.form {
             StiffeningForm::RigidCells => return Ok(Implicit::RigidCells),
+            StiffeningForm::ImplicitElastic if !cells.elasticity => {
+                return Err(CoreError::invalid(
+                    "time.stiffening_form",
+                    "implicit-elastic needs elastic cells (elasticity is off)",
+                ));
+            }
+            StiffeningForm::ImplicitElastic => return Ok(Implicit::ImplicitElastic),
             StiffeningForm::Auto => direct && cells.elasticity,
             StiffeningForm::RigidTie if !direct => {
                 return Err(CoreError::invalid(
@@ -156,7 +168,7 @@ pub fn set_terms(
 ) -> Result<bool, CoreError> {
     let drag = tether_drag(cells, t, ah);
     match implicit {
-        Implicit::None | Implicit::RigidCells => return Ok(false),
+        Implicit::None | Implicit::RigidCells | Implicit::ImplicitElastic => return Ok(false),
         Implicit::RigidTie { row_sums } => {
             flow.set_added_terms_tied(&drag, &rigid_tie(cells, t, ah, row_sums))?;
         }

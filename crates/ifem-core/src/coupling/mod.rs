@@ -61,10 +61,12 @@ use crate::CoreError;
 use crate::cells::{CellSet, CellSpec, check_cells_fit};
 use crate::transfer::{FluidCloud, SUPPORT_FACTOR, Transfer};
 use constraint::{ConstraintStats, RigidConstraint};
+pub use elastic_step::ElasticStats;
 
 pub mod admission;
 pub mod body_step;
 pub mod constraint;
+pub mod elastic_step;
 pub mod implicit;
 pub mod options;
 pub mod record;
@@ -125,6 +127,11 @@ struct Immersed {
     /// Rigid cells: their constrained coupling, and what its last solve did.
     constraint: Option<RigidConstraint>,
     last_constraint: Option<ConstraintStats>,
+    /// Implicit elastic step: the cell-free flow on the masters (one solve per run), the last
+    /// step's particle velocities (the next step's predictor) and what its last step did.
+    free_velocity: Option<Vec<[f64; 3]>>,
+    last_velocity: Option<Vec<[f64; 3]>>,
+    last_elastic: Option<ElasticStats>,
 }
 
 /// A simulation with cells, split into the parts a coupled step works on.
@@ -224,6 +231,14 @@ impl Simulation {
             }
             _ => None,
         };
+        let free_velocity = match implicit {
+            Implicit::ImplicitElastic => {
+                let free = sim.flow.solve(None)?;
+                sim.counters.fluid_solves += 1;
+                Some(master_velocity(&sim.flow, &free))
+            }
+            _ => None,
+        };
         sim.immersed = Some(Immersed {
             initial_volumes: cells.positions.iter().map(|x| model.enclosed_volume(x)).collect(),
             initial_surfaces: cells.positions.iter().map(|x| model.surface_positions(x)).collect(),
@@ -239,6 +254,9 @@ impl Simulation {
             margin,
             constraint,
             last_constraint: None,
+            free_velocity,
+            last_velocity: None,
+            last_elastic: None,
         });
         Ok(sim)
     }
@@ -246,6 +264,11 @@ impl Simulation {
     /// Rigid cells: their constrained coupling (markers, spacing; `None` otherwise).
     pub fn constraint(&self) -> Option<&RigidConstraint> {
         self.immersed.as_ref().and_then(|im| im.constraint.as_ref())
+    }
+
+    /// Implicit elastic step: what its last step did (`None`: another holding, or no step yet).
+    pub fn last_elastic(&self) -> Option<ElasticStats> {
+        self.immersed.as_ref().and_then(|im| im.last_elastic)
     }
 
     /// The cells (`None`: plasma only).

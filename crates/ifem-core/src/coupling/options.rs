@@ -39,6 +39,11 @@ pub enum StiffeningForm {
     /// the cell-free operator prepared once per run ([`super::constraint`]); no implicit term,
     /// no refactorization, the cells keep their shape.
     RigidCells,
+    /// Deformable cells without the tie's damping: backward Euler in the particle positions,
+    /// solved by Newton–Krylov with the cell-free operator prepared once per run
+    /// ([`super::elastic_step`]). The `auto` choice for cells that deform (the effect table's
+    /// Ca or De/G_s above 1e-3).
+    ImplicitElastic,
 }
 
 /// Options of the coupled step.
@@ -73,6 +78,9 @@ pub struct StepOptions {
     /// ([`super::constraint::RigidConstraint::local_rings`]); `None`: the whole operator.
     /// Default [`DEFAULT_LOCAL_RINGS`].
     pub local_mobility_rings: Option<usize>,
+    /// Implicit elastic step: Newton's absolute tolerance on the particle positions, relative to
+    /// the cell radius (`max |R| ≤ tol · R0`). Default 1e-6.
+    pub newton_tol: f64,
 }
 
 /// Element rings around a cell's markers of the local problem its per-shape mobility block is
@@ -98,6 +106,7 @@ impl Default for StepOptions {
             marker_spacing: DEFAULT_MARKER_SPACING,
             constraint_tol: 1e-7,
             local_mobility_rings: Some(DEFAULT_LOCAL_RINGS),
+            newton_tol: 1e-6,
         }
     }
 }
@@ -111,7 +120,8 @@ impl StepOptions {
     /// (`benches/RESULTS.md`, Table 1 on both paths).
     pub fn fluid_solver(&self, solver: &SolverOptions) -> SolverOptions {
         let mut s = solver.clone();
-        if self.form == StiffeningForm::RigidCells && s.kind == SolverKind::Auto {
+        let fixed_operator = matches!(self.form, StiffeningForm::RigidCells | StiffeningForm::ImplicitElastic);
+        if fixed_operator && s.kind == SolverKind::Auto {
             s.direct_max_unknowns = usize::MAX;
         }
         s

@@ -14,7 +14,7 @@ use crate::transfer::Transfer;
 use crate::{CoreError, Divergence};
 
 /// What a sub-step measured.
-struct Substep {
+pub(super) struct Substep {
     viscosity: f64,
     flow_rate: Option<f64>,
     adhesion: f64,
@@ -25,7 +25,7 @@ struct Substep {
 
 impl Substep {
     /// What a sub-step with fluid `field`, particle velocities `v` and `forces` measured.
-    fn new(
+    pub(super) fn new(
         (viscosity, flow_rate): (f64, Option<f64>),
         field: ifem_fluid::FlowField,
         v: Vec<[f64; 3]>,
@@ -54,8 +54,9 @@ impl Simulation {
         let Some(mut c) = self.coupled() else { return self.plasma_step() };
         let check_due = c.steps % c.options.stability_check_every.max(1) == 0;
         // rigid cells have no explicit elastic part to sub-step
+        let one_step = c.im.constraint.is_some() || c.im.implicit == Implicit::ImplicitElastic;
         let (substeps, h) = match c.options.integrator {
-            Integrator::Explicit if c.im.constraint.is_none() => c.explicit_substeps(check_due)?,
+            Integrator::Explicit if !one_step => c.explicit_substeps(check_due)?,
             _ => (1, c.options.dt),
         };
         let mut last = None;
@@ -200,6 +201,9 @@ impl Coupled<'_> {
             self.im.constraint = Some(rc);
             return result;
         }
+        if self.im.implicit == Implicit::ImplicitElastic {
+            return self.elastic_substep(h);
+        }
         let t = self.transfer()?;
         let forces = self.forces()?;
         let t1 = Instant::now();
@@ -311,7 +315,7 @@ impl Coupled<'_> {
     }
 
     /// Forces on all particles at the current positions (pN): solid, then aggregation.
-    fn forces(&mut self) -> Result<Forces, CoreError> {
+    pub(super) fn forces(&mut self) -> Result<Forces, CoreError> {
         let cells = &self.im.cells;
         let t0 = Instant::now();
         let (mut f, elastic_energy) = cells.solid_forces()?;

@@ -17,7 +17,7 @@ use ifem_fluid::{SolverKind, SolverOptions};
 
 use crate::cells::{CellModel, CellSpec};
 use crate::checkpoint::{self, Checkpoint, RunState};
-use crate::coupling::{SimState, Simulation, StepReport};
+use crate::coupling::{SimState, Simulation, StepReport, StiffeningForm};
 use crate::effects::{Effects, GRAVITY_UM_S2, Numbers};
 use crate::geometry::Geometry;
 use crate::output::fields::{cells_grid, fluid_grid};
@@ -103,7 +103,7 @@ impl Run {
                 }
             }
             let mesh = scene.geometry().mesh()?;
-            let particles = scene.cells.nodes as u64 * 11 / 10 + 64;
+            let particles = scene.cells.nodes() as u64 * 11 / 10 + 64;
             DiskEstimate::new(&scene, mesh.n_nodes() as u64, mesh.n_elements() as u64, particles)
                 .check_fits(dir)?;
         }
@@ -176,9 +176,14 @@ impl Run {
             } else {
                 0.0
             };
+            let area_volume = match scene.cells.physiological()? {
+                Some(cell) => Some(cell.penalty(&model.membrane)?),
+                None => None,
+            };
             Some(CellSpec {
                 model,
                 material: scene.material()?,
+                area_volume,
                 placements,
                 elasticity: effects.elasticity,
                 buoyancy,
@@ -186,7 +191,10 @@ impl Run {
             })
         };
         let aggregation = if effects.aggregation { morse.map(|(m, cutoff, _)| (m, cutoff)) } else { None };
-        let options = scene.step_options(effects.integrator);
+        let mut options = scene.step_options(effects.integrator);
+        if effects.deformation && options.form == StiffeningForm::Auto {
+            options.form = StiffeningForm::ImplicitElastic;
+        }
         let sim = Simulation::new(scene.geometry(), cells, aggregation, options, solver)?;
         let parameter_set = parameter_set(&scene, &sim, effects.aggregation);
         Ok(Self {

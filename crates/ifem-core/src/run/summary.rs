@@ -4,6 +4,7 @@
 use serde::Serialize;
 
 use super::Run;
+use crate::cells::CellMaterial;
 use crate::coupling::{Breakdown, Counters, Integrator, Simulation};
 use crate::effects::Numbers;
 use crate::geometry::{Geometry, radial_average_distance};
@@ -170,7 +171,17 @@ pub(super) fn parameter_set(scene: &Scene, sim: &Simulation, aggregation: bool) 
         ),
         _ => "paper printed values (no aggregation)".into(),
     };
-    let m = scene.material().map(|m| (m.c1, m.c2)).unwrap_or((f64::NAN, f64::NAN));
+    let material = match scene.material() {
+        Ok(CellMaterial::MooneyRivlin(m)) => format!("C1 = {:.4e} Pa, C2 = {:.4e} Pa", m.c1, m.c2),
+        Ok(CellMaterial::Yeoh(m)) => format!(
+            "Yeoh C1 = {:.4} Pa, C3 = {:.4} Pa, t = {} µm (G_s = {:.2} µN/m)",
+            m.c1,
+            m.c3,
+            scene.cells.thickness(),
+            scene.cells.membrane_shear_modulus().unwrap_or(f64::NAN)
+        ),
+        Err(_) => "material invalid".into(),
+    };
     let mesh = match scene.tube() {
         Some(t) => format!(
             "tube D = {} µm, L = {} µm, {:?} drive, ū = {} µm/s; fluid mesh {} nodes (paper Table 3: 25,098–75,678)",
@@ -185,11 +196,9 @@ pub(super) fn parameter_set(scene: &Scene, sim: &Simulation, aggregation: bool) 
         }
     };
     format!(
-        "{agg}; cells {:?} C1 = {:.4e} Pa, C2 = {:.4e} Pa, R0 = {} µm, {} particles; μ = {} Pa·s; dt = {} s (paper 1e-3); {mesh}",
+        "{agg}; cells {:?} {material}, R0 = {} µm, {} particles; μ = {} Pa·s; dt = {} s (paper 1e-3); {mesh}",
         scene.cells.stiffness,
-        m.0,
-        m.1,
-        scene.cells.radius_um,
+        scene.cells.radius(),
         sim.cells().map_or(0, |c| c.model.n_nodes()),
         scene.flow.viscosity_pa_s,
         scene.time.dt_s,

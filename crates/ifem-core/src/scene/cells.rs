@@ -3,8 +3,10 @@
 
 use serde::{Deserialize, Serialize};
 
+use ifem_rkpm::cell::{EvansFung, PhysiologicalCell};
 use ifem_rkpm::material::{MooneyRivlin, Stiffness};
 
+use crate::cells::CellMaterial;
 use crate::{CoreError, positive};
 
 /// Largest accepted counts (a typo must not exhaust memory before an error).
@@ -54,15 +56,22 @@ impl Default for Rouleau {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Cells {
-    /// Cell radius R0 (µm). Default 5 (paper: D = 10 µm).
-    pub radius_um: f64,
-    /// Outer shape: "biconcave" (Evans–Fung, eq. 1; default) or "sphere" (Einstein's check, eq. 21).
+    /// Cell radius R0 (µm). Default 5 (paper: D = 10 µm); 3.91 for the physiological preset
+    /// (Evans & Fung 1972).
+    pub radius_um: Option<f64>,
+    /// Outer shape: "biconcave" (Evans–Fung, eq. 1; default) or "sphere" (Einstein's check,
+    /// eq. 21; with the physiological preset a capsule, which keeps only the volume constraint:
+    /// a sphere of fixed area and volume cannot deform).
     pub shape: ShapeName,
-    /// Particles per cell (target). Default 1743 (paper Table 1).
-    pub nodes: usize,
-    /// Membrane shell thickness (µm). Default 0.2 (the paper does not state it; DESIGN §4).
-    pub thickness_um: f64,
-    /// Stiffness preset of §3.3: "hardened", "normal", "soft". Default normal.
+    /// Particles per cell (target). Default 1743 (paper Table 1); 1000 for the physiological
+    /// preset (its optical-tweezers curve, `ifem_rkpm::stretch`).
+    pub nodes: Option<usize>,
+    /// Membrane shell thickness (µm). Default 0.2 (the paper does not state it; DESIGN §4);
+    /// 0.32 for the physiological preset ([`PhysiologicalCell`]).
+    pub thickness_um: Option<f64>,
+    /// Stiffness preset: the paper's printed "hardened", "normal", "soft" (§3.3, rigid for all
+    /// purposes: Ca ~ 1e-8), or "physiological" (a human red cell, [`PhysiologicalCell`]: a Yeoh
+    /// shell with G_s = 5.3 µN/m and global area and volume constraints). Default normal.
     pub stiffness: StiffnessName,
     /// Overrides C1 (Pa) of the preset.
     pub c1_pa: Option<f64>,
@@ -79,10 +88,10 @@ pub struct Cells {
 impl Default for Cells {
     fn default() -> Self {
         Self {
-            radius_um: 5.0,
+            radius_um: None,
             shape: ShapeName::Biconcave,
-            nodes: 1743,
-            thickness_um: 0.2,
+            nodes: None,
+            thickness_um: None,
             stiffness: StiffnessName::Normal,
             c1_pa: None,
             c2_pa: None,
@@ -113,6 +122,8 @@ pub enum StiffnessName {
     Normal,
     /// normal / 5.
     Soft,
+    /// A human red cell ([`PhysiologicalCell`]).
+    Physiological,
 }
 
 /// Interaction range in a scene.
@@ -157,14 +168,73 @@ impl Default for Aggregation {
 }
 
 impl Cells {
-    /// The cell material (preset with overrides).
-    pub fn material(&self) -> Result<MooneyRivlin, CoreError> {
-        let preset = MooneyRivlin::preset(match self.stiffness {
-            StiffnessName::Hardened => Stiffness::Hardened,
-            StiffnessName::Normal => Stiffness::Normal,
-            StiffnessName::Soft => Stiffness::Soft,
-        });
-        Ok(MooneyRivlin::new(self.c1_pa.unwrap_or(preset.c1), self.c2_pa.unwrap_or(preset.c2))?)
+    /// Cell radius R0 (µm): the scene's, else the preset's.
+    pub fn radius(&self) -> f64 {
+        let preset = if self.is_physiological() { PhysiologicalCell::default().shape.radius } else { 5.0 };
+        self.radius_um.unwrap_or(preset)
+    }
+
+    /// Shell thickness (µm): the scene's, else the preset's.
+    pub fn thickness(&self) -> f64 {
+        let preset = if self.is_physiological() { PhysiologicalCell::default().thickness } else { 0.2 };
+        self.thickness_um.unwrap_or(preset)
+    }
+
+    /// Particles per cell (target): the scene's, else the preset's.
+    pub fn nodes(&self) -> usize {
+        self.nodes.unwrap_or(if self.is_physiological() { 1000 } else { 1743 })
+    }
+
+    /// Whether the cells are the physiological preset.
+    pub fn is_physiological(&self) -> bool {
+        self.stiffness == StiffnessName::Physiological
+    }
+
+    /// The physiological cell at the scene's radius, shape and thickness (`None`: a printed
+    /// preset). A sphere keeps only the volume constraint (k_a = 0).
+    pub fn physiological(&self) -> Result<Option<PhysiologicalCell>, CoreError> {
+        if !self.is_physiological() {
+            return Ok(None);
+        }
+        let preset = PhysiologicalCell::default();
+        let shape = match self.shape {
+            ShapeName::Biconcave => EvansFung::new(self.radius())?,
+            ShapeName::Sphere => EvansFung::sphere(self.radius())?,
+        };
+        let area_modulus = if self.shape == ShapeName::Sphere { 0.0 } else { preset.area_modulus };
+        let cell = PhysiologicalCell { shape, thickness: self.thickness(), area_modulus, ..preset };
+        cell.validate()?;
+        Ok(Some(cell))
+    }
+
+    /// The cell material (preset with overrides; C1 and C2 apply to the printed presets only).
+    pub fn material(&self) -> Result<CellMaterial, CoreError> {
+        let preset = match self.stiffness {
+            StiffnessName::Hardened => MooneyRivlin::preset(Stiffness::Hardened),
+            StiffnessName::Normal => MooneyRivlin::preset(Stiffness::Normal),
+            StiffnessName::Soft => MooneyRivlin::preset(Stiffness::Soft),
+            StiffnessName::Physiological => {
+                if let Some(k) = [("cells.c1_pa", self.c1_pa), ("cells.c2_pa", self.c2_pa)]
+                    .iter()
+                    .find_map(|(k, v)| v.map(|_| *k))
+                {
+                    return Err(CoreError::invalid(
+                        k,
+                        "applies to the printed Mooney–Rivlin presets, not to \"physiological\" (a Yeoh shell)",
+                    ));
+                }
+                let cell = self.physiological()?.expect("physiological");
+                return Ok(cell.material()?.into());
+            }
+        };
+        Ok(MooneyRivlin::new(self.c1_pa.unwrap_or(preset.c1), self.c2_pa.unwrap_or(preset.c2))?.into())
+    }
+
+    /// Membrane shear modulus G_s = G t of the cells' shell (pN/µm = µN/m), with G the small-strain
+    /// shear modulus of the material: what the capillary number compares the viscous stress with.
+    pub fn membrane_shear_modulus(&self) -> Result<f64, CoreError> {
+        use ifem_rkpm::material::Material;
+        Ok(self.material()?.shear_modulus() * self.thickness())
     }
 
     /// Number of cells the scene places (saturating).
@@ -175,13 +245,13 @@ impl Cells {
     /// Checks the cells (names the field and the reason); the placements are checked against the
     /// domain by the scene.
     pub fn validate(&self) -> Result<(), CoreError> {
-        positive("cells.radius_um", self.radius_um, "µm")?;
-        positive("cells.thickness_um", self.thickness_um, "µm")?;
+        positive("cells.radius_um", self.radius(), "µm")?;
+        positive("cells.thickness_um", self.thickness(), "µm")?;
         positive("cells.density_g_cm3", self.density_g_cm3, "g/cm³")?;
-        if !(40..=MAX_PARTICLES).contains(&self.nodes) {
+        if !(40..=MAX_PARTICLES).contains(&self.nodes()) {
             return Err(CoreError::invalid(
                 "cells.nodes",
-                format!("need 40 to {MAX_PARTICLES} particles per cell, got {}", self.nodes),
+                format!("need 40 to {MAX_PARTICLES} particles per cell, got {}", self.nodes()),
             ));
         }
         let n_cells = self.count();

@@ -21,7 +21,7 @@ use serde::{Deserialize, Serialize};
 
 use ifem_aggregation::{InteractionRange, Morse};
 use ifem_rkpm::cell::{EvansFung, MembraneParams};
-use ifem_rkpm::material::MooneyRivlin;
+use crate::cells::CellMaterial;
 
 use crate::cells::Placement;
 use crate::coupling::{Integrator, StepOptions};
@@ -231,7 +231,7 @@ impl Scene {
     }
 
     /// The cell material (preset with overrides).
-    pub fn material(&self) -> Result<MooneyRivlin, CoreError> {
+    pub fn material(&self) -> Result<CellMaterial, CoreError> {
         self.cells.material()
     }
 
@@ -239,11 +239,11 @@ impl Scene {
     pub fn membrane(&self) -> Result<MembraneParams, CoreError> {
         Ok(MembraneParams {
             shape: match self.cells.shape {
-                ShapeName::Biconcave => EvansFung::new(self.cells.radius_um)?,
-                ShapeName::Sphere => EvansFung::sphere(self.cells.radius_um)?,
+                ShapeName::Biconcave => EvansFung::new(self.cells.radius())?,
+                ShapeName::Sphere => EvansFung::sphere(self.cells.radius())?,
             },
-            thickness: self.cells.thickness_um,
-            target_nodes: self.cells.nodes,
+            thickness: self.cells.thickness(),
+            target_nodes: self.cells.nodes(),
             ..Default::default()
         })
     }

@@ -165,6 +165,11 @@ impl AreaVolume {
         self.table.interpolate(&x.iter().map(|p| p.coords).collect::<Vec<_>>())
     }
 
+    /// Number of particles of the cell these constraints are built on.
+    pub fn n_nodes(&self) -> usize {
+        self.n_nodes
+    }
+
     /// Area and volume of the outer surface at node positions `x`.
     pub fn measure(&self, x: &[Point3<f64>]) -> Result<(f64, f64)> {
         Ok(area_and_volume(&self.surface(x)?, &self.triangles))

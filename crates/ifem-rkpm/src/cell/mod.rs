@@ -8,7 +8,7 @@ pub mod membrane;
 pub mod physiological;
 pub mod surface;
 
-pub use area_volume::AreaVolume;
+pub use area_volume::{AreaVolume, RankOne};
 pub use evans_fung::EvansFung;
 pub use filled::{FilledCell, FilledCellParams};
 pub use membrane::{Membrane, MembraneParams};

@@ -54,7 +54,7 @@ pub struct PhysiologicalCell {
     pub poisson: f64,
     /// Strain hardening C3/C1 of the Yeoh shell material (0 = neo-Hookean).
     pub hardening: f64,
-    /// Global area modulus k_a (pN/µm).
+    /// Global area modulus k_a (pN/µm; 0: no area constraint).
     pub area_modulus: f64,
     /// Global volume modulus k_v (Pa).
     pub volume_modulus: f64,
@@ -80,9 +80,12 @@ impl PhysiologicalCell {
         let positive = [
             ("thickness", self.thickness),
             ("shear_modulus_2d", self.shear_modulus_2d),
-            ("area_modulus", self.area_modulus),
             ("volume_modulus", self.volume_modulus),
         ];
+        // k_a = 0: no area constraint (a spherical capsule, which could not deform with one)
+        if !(self.area_modulus.is_finite() && self.area_modulus >= 0.0) {
+            return Err(invalid("area_modulus", format!("must be finite and ≥ 0, got {}", self.area_modulus)));
+        }
         if !(self.hardening.is_finite() && self.hardening >= 0.0) {
             return Err(invalid("hardening", format!("must be finite and ≥ 0, got {}", self.hardening)));
         }

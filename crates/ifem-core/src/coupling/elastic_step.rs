@@ -1,0 +1,285 @@
+//! Deformable cells without the tie's damping: backward Euler in the particle positions
+//! (Newren, Fogelson, Guy & Kirby 2007; `../shared/research/coupling-and-cells.md` §3), with the
+//! cell-free operator `A` prepared once per run.
+//!
+//! From xⁿ, with the transfer `W = W(xⁿ)` of the step's start (spreading and interpolation at
+//! one configuration, the condition for unconditional stability), the step's end x solves
+//!
+//! ```text
+//! x = Φ_h(xⁿ, v(x)),    v(x) = W u₀ + W A⁻¹ Wᵀ F(x)
+//! ```
+//!
+//! `u₀` the cell-free flow (the walls alone, one solve per run), `F` the solid forces at the
+//! step's end (eq. 14, the area and volume constraints, tethers, buoyancy, and the aggregation of
+//! eq. 15), `Φ_h` the particle motion of [`crate::cells::move_particles`] (rigid part exact, the
+//! rest forward). Newton on `R(x) = x − Φ_h(xⁿ, v(x))`:
+//!
+//! ```text
+//! (I + h M K) δ = −R,    M = W A⁻¹ Wᵀ,  K = −∂F/∂x
+//! ```
+//!
+//! (`∂Φ_h/∂v = h` but for the rotation's curvature), solved by GMRES with one Stokes solve of
+//! the fixed `A` per product. For `K ≥ 0`, `M K` is similar to `M^½ K M^½`: its spectrum is real
+//! and non-negative, so the eigenvalues of `I + h M K` lie in `[1, 1 + h λ_max(MK)]`, and the
+//! modes the fluid mesh cannot carry (`M` singular on them) stay where they are. The fixed point
+//! is the exact backward Euler step, so a steady deformation does not depend on `h`: nothing
+//! damps it (the rigid tie adds `α h d_p`, the element viscosity `α h G ψ_e`). After each step
+//! the area and volume multipliers take their augmented-Lagrangian update.
+
+use std::cell::{Cell, RefCell};
+use std::time::Instant;
+
+use nalgebra::{Point3, Vector3};
+
+use ifem_fluid::StokesFlow;
+use ifem_linalg::krylov::{Fgmres, FnOperator, GmresOptions, Identity};
+
+use super::step::Substep;
+use super::{Coupled, pad};
+use crate::cells::{CellSet, Forces};
+use crate::transfer::Transfer;
+use crate::{CoreError, Divergence};
+
+/// Most Newton iterations of one step.
+const MAX_NEWTON: usize = 25;
+
+/// Halvings of a Newton step before the step is given up.
+const MAX_HALVINGS: usize = 6;
+
+/// Relative tolerance of the inner GMRES solve (inexact Newton: the linear error is 1e-3 of the
+/// residual, so Newton loses nothing it would not lose to its own linearization).
+const KRYLOV_TOL: f64 = 1e-3;
+
+/// Most GMRES iterations (Stokes solves) of one Newton iteration.
+const MAX_KRYLOV: usize = 400;
+
+/// What an implicit elastic step did.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ElasticStats {
+    /// Newton iterations.
+    pub newton: usize,
+    /// GMRES iterations over all Newton iterations (one Stokes solve each).
+    pub krylov: usize,
+    /// Stokes solves in all (GMRES, residuals, the final field).
+    pub stokes_solves: usize,
+    /// Final max |R| (µm).
+    pub residual: f64,
+}
+
+/// One evaluation of the residual at trial end positions.
+struct Evaluation {
+    forces: Forces,
+    /// Particle velocities v(x) (µm/s).
+    velocity: Vec<[f64; 3]>,
+    /// Rigid spins of the motion Φ_h.
+    spins: Vec<[f64; 3]>,
+    /// R = x − Φ_h(xⁿ, v(x)), flattened.
+    residual: Vec<f64>,
+}
+
+impl Evaluation {
+    fn max_norm(&self) -> f64 {
+        self.residual.iter().fold(0.0, |m, r| m.max(r.abs()))
+    }
+
+    fn norm(&self) -> f64 {
+        self.residual.iter().map(|r| r * r).sum::<f64>().sqrt()
+    }
+}
+
+/// Masters of the fluid mesh (the transfer's columns).
+fn n_masters(flow: &StokesFlow) -> usize {
+    flow.disc.dofs.master.iter().copied().max().map_or(0, |m| m + 1)
+}
+
+/// `M f = W A⁻¹ Wᵀ f`: the particles' velocity under particle forces `f` (homogeneous walls).
+fn mobility(flow: &StokesFlow, t: &Transfer, f: &[[f64; 3]]) -> Result<Vec<[f64; 3]>, CoreError> {
+    let loads = pad(flow, t.spread(f)?);
+    let u = flow.plain_response(&loads, 1)?;
+    t.interpolate(&u[..n_masters(flow)])
+}
+
+fn flat(x: &[Vec<Point3<f64>>]) -> Vec<f64> {
+    x.iter().flatten().flat_map(|p| [p.x, p.y, p.z]).collect()
+}
+
+fn set_flat(cells: &mut CellSet, y: &[f64]) {
+    for (p, c) in cells.positions.iter_mut().flatten().zip(y.chunks(3)) {
+        *p = Point3::new(c[0], c[1], c[2]);
+    }
+}
+
+impl Coupled<'_> {
+    /// One implicit elastic step of length `h` (module docs).
+    pub(super) fn elastic_substep(&mut self, h: f64) -> Result<Substep, CoreError> {
+        let t = self.transfer()?;
+        let tol = self.options.newton_tol * self.im.cells.model.membrane.params.shape.radius;
+        let free = self.im.free_velocity.clone().ok_or_else(|| {
+            CoreError::invalid("time.stiffening_form", "the implicit elastic step has no cell-free flow")
+        })?;
+        let v0 = t.interpolate(&free[..n_masters(self.flow)])?;
+        let start = self.im.cells.positions.clone();
+        let mut stats = ElasticStats::default();
+        // predictor: the last step's particle velocities (the cell-free flow at the first step)
+        let guess = self.im.last_velocity.take().filter(|v| v.len() == v0.len()).unwrap_or_else(|| v0.clone());
+        self.im.cells.advance(&guess, h);
+        let mut eval = match self.evaluate(&t, &start, &v0, h, &mut stats) {
+            Ok(e) => e,
+            Err(_) => {
+                // a predictor that tears a cell: start from xⁿ instead
+                self.im.cells.positions = start.clone();
+                self.evaluate(&t, &start, &v0, h, &mut stats)?
+            }
+        };
+        while eval.max_norm() > tol {
+            if stats.newton == MAX_NEWTON {
+                return Err(self.unconverged(stats, eval.max_norm(), tol, h));
+            }
+            stats.newton += 1;
+            let delta = self.newton_direction(&t, &eval, h, tol, &mut stats)?;
+            let y = flat(&self.im.cells.positions);
+            let mut s = 1.0;
+            eval = loop {
+                let trial: Vec<f64> = y.iter().zip(&delta).map(|(a, d)| a + s * d).collect();
+                set_flat(&mut self.im.cells, &trial);
+                match self.evaluate(&t, &start, &v0, h, &mut stats) {
+                    Ok(e) if e.norm() < eval.norm() || e.max_norm() <= tol => break e,
+                    _ if s < 0.5f64.powi(MAX_HALVINGS as i32) => {
+                        set_flat(&mut self.im.cells, &y);
+                        return Err(self.unconverged(stats, eval.max_norm(), tol, h));
+                    }
+                    _ => s *= 0.5,
+                }
+            };
+        }
+        stats.residual = eval.max_norm();
+        // the field of the step's end: u = A⁻¹(f_walls + Wᵀ F(x))
+        let t0 = Instant::now();
+        let loads = pad(self.flow, t.spread(&eval.forces.particles)?);
+        let field = self.flow.solve(Some(&loads))?;
+        stats.stokes_solves += 1;
+        self.breakdown.fluid += t0.elapsed().as_secs_f64();
+        self.counters.fluid_solves += stats.stokes_solves;
+        self.counters.constraint_iterations += stats.krylov;
+        let (viscosity, flow_rate) = self.geometry.viscosity_observable(&self.flow.disc, &field)?;
+        if !viscosity.is_finite() {
+            return Err(CoreError::Diverged {
+                step: self.steps,
+                time: self.time,
+                cause: Divergence::NonFinite("wall force"),
+                last_good: None,
+            });
+        }
+        self.im.cells.update_multipliers()?;
+        self.im.last_velocity = Some(eval.velocity.clone());
+        self.im.last_elastic = Some(stats);
+        Ok(Substep::new((viscosity, flow_rate), field, eval.velocity, eval.forces, eval.spins))
+    }
+
+    /// The residual at the cells' present (trial) positions: forces there, their velocity with
+    /// the start's transfer, and the motion Φ_h from `start`.
+    fn evaluate(
+        &mut self,
+        t: &Transfer,
+        start: &[Vec<Point3<f64>>],
+        v0: &[[f64; 3]],
+        h: f64,
+        stats: &mut ElasticStats,
+    ) -> Result<Evaluation, CoreError> {
+        let forces = self.forces()?;
+        let t0 = Instant::now();
+        let mut velocity = mobility(self.flow, t, &forces.particles)?;
+        stats.stokes_solves += 1;
+        self.breakdown.fluid += t0.elapsed().as_secs_f64();
+        for (v, a) in velocity.iter_mut().zip(v0) {
+            for d in 0..3 {
+                v[d] += a[d];
+            }
+        }
+        let cells = &self.im.cells;
+        let mut end = CellSet { positions: start.to_vec(), ..cells.clone() };
+        let spins = end.advance(&velocity, h);
+        let residual: Vec<f64> = cells
+            .positions
+            .iter()
+            .flatten()
+            .zip(end.positions.iter().flatten())
+            .flat_map(|(y, p)| {
+                let r: Vector3<f64> = y - p;
+                [r.x, r.y, r.z]
+            })
+            .collect();
+        if residual.iter().any(|r| !r.is_finite()) {
+            return Err(CoreError::Diverged {
+                step: self.steps,
+                time: self.time,
+                cause: Divergence::NonFinite("particle position"),
+                last_good: None,
+            });
+        }
+        Ok(Evaluation { forces, velocity, spins, residual })
+    }
+
+    /// GMRES for `(I + h M K) δ = −R` at the present positions.
+    fn newton_direction(
+        &mut self,
+        t: &Transfer,
+        eval: &Evaluation,
+        h: f64,
+        tol: f64,
+        stats: &mut ElasticStats,
+    ) -> Result<Vec<f64>, CoreError> {
+        let t0 = Instant::now();
+        let cells = &self.im.cells;
+        let k = cells.stiffness(self.im.aggregation.as_ref())?;
+        self.breakdown.solid += t0.elapsed().as_secs_f64();
+        let t1 = Instant::now();
+        let flow = &*self.flow;
+        let n = eval.residual.len();
+        let failure = RefCell::new(None);
+        let products = Cell::new(0usize);
+        let op = FnOperator::new(n, |x: &[f64], y: &mut [f64]| {
+            products.set(products.get() + 1);
+            let s: Vec<[f64; 3]> = x.chunks(3).map(|c| [c[0], c[1], c[2]]).collect();
+            let mv = cells.apply_stiffness(&k, &s).and_then(|ks| mobility(flow, t, &ks));
+            match mv {
+                Ok(mv) => {
+                    for (i, v) in mv.iter().enumerate() {
+                        for d in 0..3 {
+                            y[3 * i + d] = x[3 * i + d] + h * v[d];
+                        }
+                    }
+                }
+                Err(e) => {
+                    failure.borrow_mut().get_or_insert(e);
+                    y.fill(0.0);
+                }
+            }
+        });
+        let b: Vec<f64> = eval.residual.iter().map(|r| -r).collect();
+        let mut delta = vec![0.0; n];
+        let opts = GmresOptions { restart: 60, max_iter: MAX_KRYLOV, rel_tol: KRYLOV_TOL, abs_tol: 0.1 * tol };
+        let result = Fgmres::new().solve(&op, &Identity, &b, &mut delta, &opts);
+        stats.krylov += products.get();
+        stats.stokes_solves += products.get();
+        self.breakdown.fluid += t1.elapsed().as_secs_f64();
+        if let Some(e) = failure.into_inner() {
+            return Err(e);
+        }
+        match result {
+            Ok(_) => Ok(delta),
+            // a direction short of the tolerance is still a descent direction: the line search decides
+            Err(ifem_linalg::LinalgError::NotConverged { .. }) => Ok(delta),
+            Err(e) => Err(ifem_fluid::FluidError::from(e).into()),
+        }
+    }
+
+    fn unconverged(&self, stats: ElasticStats, residual: f64, tol: f64, h: f64) -> CoreError {
+        CoreError::Diverged {
+            step: self.steps + 1,
+            time: self.time,
+            cause: Divergence::Unconverged { newton: stats.newton, residual, tol, dt: h },
+            last_good: None,
+        }
+    }
+}
