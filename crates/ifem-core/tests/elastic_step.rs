@@ -36,13 +36,25 @@ fn taylor(model: &CellModel, x: &[Point3<f64>]) -> f64 {
     (l - b) / (l + b)
 }
 
-fn run(dt: f64, until: f64, nodes: usize) -> (f64, f64, usize) {
+/// What a run measured: D averaged over its steps, the largest |V/V0 − 1|, the most Newton
+/// iterations of a step, and the Stokes solves per step.
+#[derive(Debug)]
+struct Measured {
+    deformation: f64,
+    volume_change: f64,
+    max_newton: usize,
+    solves_per_step: f64,
+}
+
+/// The capsule of `nodes` particles at the box centre, axis along the vorticity, in shear at
+/// 10 1/s in plasma (1.2 mPa·s; Ca = μγ̇a/G_s = 8.9e-3) with step `dt`.
+fn capsule_in_shear(dt: f64, nodes: usize) -> (Simulation, Arc<CellModel>) {
     let (model, cell) = capsule(nodes);
     let spec = CellSpec {
         model: model.clone(),
         material: cell.material().unwrap().into(),
         area_volume: Some(cell.penalty(&model.membrane).unwrap()),
-        placements: vec![Placement::new([12.0, 0.0, 0.0], [0.0, 1.0, 0.0]).unwrap()],
+        placements: vec![Placement::new([12.0, 0.0, 0.0], [0.0, 0.0, 1.0]).unwrap()],
         elasticity: true,
         buoyancy: 0.0,
         anchors: Vec::new(),
@@ -56,32 +68,74 @@ fn run(dt: f64, until: f64, nodes: usize) -> (f64, f64, usize) {
         viscosity: 1.2e-3,
     };
     let opts = StepOptions { dt, form: StiffeningForm::ImplicitElastic, ..Default::default() };
-    let mut sim = Simulation::new(geometry, Some(spec), None, opts, &SolverOptions::default()).unwrap();
-    let steps = (until / dt).round() as usize;
-    let mut volume = 1.0;
+    (Simulation::new(geometry, Some(spec), None, opts, &SolverOptions::default()).unwrap(), model)
+}
+
+/// Runs `sim` for `duration` (s) and measures it.
+fn measure(sim: &mut Simulation, model: &CellModel, duration: f64) -> Measured {
+    let dt = sim.options.dt;
+    let steps = (duration / dt).round() as usize;
+    let (mut sum, mut volume_change, mut max_newton) = (0.0, 0.0f64, 0);
+    let solves0 = sim.counters.fluid_solves;
     for k in 0..steps {
         let r = sim.step().unwrap();
-        volume = r.relative_volumes[0];
+        volume_change = volume_change.max((r.relative_volumes[0] - 1.0).abs());
         let e = sim.last_elastic().unwrap();
+        max_newton = max_newton.max(e.newton);
+        let d = taylor(model, &sim.cells().unwrap().positions[0]);
+        sum += d;
         if std::env::var_os("IFEM_TRACE").is_some() {
-            let x = &sim.cells().unwrap().positions[0];
             eprintln!(
-                "dt {dt} step {k}: D = {:.5}, V/V0 = {volume:.6}, newton {}, krylov {}, |R| {:.2e}",
-                taylor(&model, x),
-                e.newton,
-                e.krylov,
-                e.residual
+                "dt {dt} step {k}: D = {d:.5}, |V/V0 - 1| = {volume_change:.1e}, newton {}, krylov {}, |R| {:.2e}",
+                e.newton, e.krylov, e.residual
             );
         }
     }
-    let x = &sim.cells().unwrap().positions[0];
-    (taylor(&model, x), volume, sim.counters.fluid_solves)
+    Measured {
+        deformation: sum / steps as f64,
+        volume_change,
+        max_newton,
+        solves_per_step: (sim.counters.fluid_solves - solves0) as f64 / steps as f64,
+    }
+}
+
+/// The steady deformation of the test: one spin-up of 0.1 s at dt = 1 ms (about 20
+/// relaxation times μa/G_s = 0.9 ms × 5), then 0.05 s at each step from that state. D oscillates
+/// by about ±1.5 % with the particle pattern as the membrane tank-treads; averaging over the
+/// window makes the comparison one of the step's fixed point.
+#[test]
+fn a_capsule_deforms_the_same_at_every_time_step() {
+    let nodes = 400;
+    let (mut spin_up, model) = capsule_in_shear(1e-3, nodes);
+    measure(&mut spin_up, &model, 0.1);
+    let state = spin_up.state();
+    let runs: Vec<Measured> = [1e-2, 1e-3, 1e-4]
+        .iter()
+        .map(|&dt| {
+            let (mut sim, model) = capsule_in_shear(dt, nodes);
+            sim.restore(&state).unwrap();
+            measure(&mut sim, &model, 0.05)
+        })
+        .collect();
+    eprintln!("{runs:#?}");
+    let reference = runs[2].deformation;
+    // a rigid tie or element viscosity would damp D at dt = 1e-2 by far more than this
+    assert!(reference > 0.005, "the capsule deforms: D = {reference}");
+    for r in &runs {
+        assert!((r.deformation / reference - 1.0).abs() < 0.01, "{r:?} against D = {reference}");
+        assert!(r.volume_change < 1e-4, "{r:?}");
+        assert!(r.max_newton <= 8 && r.solves_per_step < 150.0, "{r:?}");
+    }
 }
 
 #[test]
-fn a_capsule_deforms_the_same_at_every_time_step() {
-    let (d2, v2, _) = run(1e-2, 0.05, 400);
-    let (d3, v3, _) = run(1e-3, 0.05, 400);
-    eprintln!("D: {d2} {d3}; V: {v2} {v3}");
-    assert!((d2 / d3 - 1.0).abs() < 0.01);
+#[ignore]
+fn explore() {
+    let dt: f64 = std::env::var("DT").unwrap().parse().unwrap();
+    let until: f64 = std::env::var("UNTIL").unwrap().parse().unwrap();
+    let nodes: usize = std::env::var("NODES").unwrap().parse().unwrap();
+    let t0 = std::time::Instant::now();
+    let (mut sim, model) = capsule_in_shear(dt, nodes);
+    let r = measure(&mut sim, &model, until);
+    eprintln!("{r:?} in {:.1} s; {:?}", t0.elapsed().as_secs_f64(), sim.breakdown);
 }

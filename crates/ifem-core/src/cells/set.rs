@@ -329,6 +329,26 @@ impl CellSet {
         self.penalties.iter().zip(&self.positions).map(|(p, x)| Ok(p.errors(x)?)).collect()
     }
 
+    /// Every cell's area and volume multipliers (λ_a pN/µm, λ_v Pa; empty without constraints).
+    pub fn multipliers(&self) -> Vec<[f64; 2]> {
+        self.penalties.iter().map(|p| [p.lambda_area, p.lambda_volume]).collect()
+    }
+
+    /// Sets every cell's multipliers (as [`Self::multipliers`] gives them).
+    pub fn set_multipliers(&mut self, m: &[[f64; 2]]) -> Result<(), CoreError> {
+        if m.len() != self.penalties.len() || m.iter().flatten().any(|v| !v.is_finite()) {
+            return Err(CoreError::invalid(
+                "checkpoint.multipliers",
+                format!("{} finite pairs needed, got {} pairs", self.penalties.len(), m.len()),
+            ));
+        }
+        for (p, l) in self.penalties.iter_mut().zip(m) {
+            let p = Arc::make_mut(p);
+            (p.lambda_area, p.lambda_volume) = (l[0], l[1]);
+        }
+        Ok(())
+    }
+
     /// The augmented-Lagrangian update of every cell's multipliers at the present positions
     /// (after a converged step): λ ← the tension and pressure there.
     pub fn update_multipliers(&mut self) -> Result<(), CoreError> {

@@ -160,7 +160,8 @@ impl Coupled<'_> {
         stats.stokes_solves += 1;
         self.breakdown.fluid += t0.elapsed().as_secs_f64();
         self.counters.fluid_solves += stats.stokes_solves;
-        self.counters.constraint_iterations += stats.krylov;
+        self.counters.newton_iterations += stats.newton;
+        self.counters.krylov_iterations += stats.krylov;
         let (viscosity, flow_rate) = self.geometry.viscosity_observable(&self.flow.disc, &field)?;
         if !viscosity.is_finite() {
             return Err(CoreError::Diverged {

@@ -345,6 +345,8 @@ impl Simulation {
             counters: self.counters,
             breakdown: self.breakdown,
             constraint: im.and_then(|im| im.constraint.as_ref().map(RigidConstraint::state)),
+            multipliers: im.map(|im| im.cells.multipliers()).unwrap_or_default(),
+            particle_velocities: im.and_then(|im| im.last_velocity.clone()),
         }
     }
 
@@ -385,6 +387,11 @@ impl Simulation {
                     *p = Point3::from(*q);
                 }
             }
+            // a checkpoint from before the multipliers were kept: they start again from 0
+            if !s.multipliers.is_empty() || im.cells.penalties.is_empty() {
+                im.cells.set_multipliers(&s.multipliers)?;
+            }
+            im.last_velocity = s.particle_velocities.clone();
             im.alpha = s.stiffening;
             im.explicit_substeps = s.explicit_substeps;
             im.last_lambda = s.stability_number;

@@ -23,6 +23,12 @@ pub struct Counters {
     /// Outer iterations of the rigid cells' constrained solves.
     #[serde(default)]
     pub constraint_iterations: usize,
+    /// Newton iterations of the implicit elastic step.
+    #[serde(default)]
+    pub newton_iterations: usize,
+    /// GMRES iterations of the implicit elastic step (one Stokes solve each).
+    #[serde(default)]
+    pub krylov_iterations: usize,
 }
 
 /// Wall-clock seconds spent per part of the step (accumulated).
@@ -59,7 +65,9 @@ fieldwise_sub!(Counters {
     solid_evaluations,
     neighbour_searches,
     stability_checks,
-    constraint_iterations
+    constraint_iterations,
+    newton_iterations,
+    krylov_iterations
 });
 fieldwise_sub!(Breakdown { fluid, transfer, solid, aggregation, stability });
 
@@ -140,6 +148,12 @@ pub struct SimState {
     /// Rigid cells: the constraint's kept block, warm start and bookkeeping.
     #[serde(default)]
     pub constraint: Option<super::constraint::ConstraintState>,
+    /// Physiological cells: every cell's area and volume multipliers (λ_a pN/µm, λ_v Pa).
+    #[serde(default)]
+    pub multipliers: Vec<[f64; 2]>,
+    /// Implicit elastic step: the last step's particle velocities (the next step's predictor).
+    #[serde(default)]
+    pub particle_velocities: Option<Vec<[f64; 3]>>,
 }
 
 #[cfg(test)]
