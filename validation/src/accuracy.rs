@@ -52,7 +52,7 @@ fn scene(knob: Knob) -> Result<Scene> {
     match knob {
         Knob::Mesh(e) => s.domain_mut().expect("the default shear scene is a box").elements = e,
         Knob::Dt(dt) => s.time.dt_s = dt,
-        Knob::Particles(n) => s.cells.nodes = n,
+        Knob::Particles(n) => s.cells.nodes = Some(n),
     }
     s.validate()?;
     Ok(s)

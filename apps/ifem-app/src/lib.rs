@@ -305,6 +305,7 @@ fn execute(
         let r = run.step().with_context(|| format!("step {next} (outputs in {})", out.display()))?;
         let (time, mu, ead) = (r.time, r.viscosity, r.adhesion_energy);
         let drift = r.relative_volumes.iter().map(|v| (v - 1.0).abs()).fold(0.0, f64::max);
+        let area = r.relative_areas.iter().map(|a| (a - 1.0).abs()).fold(0.0, f64::max);
         let radial = r.radial_distance.map(|d| format!("  r̄ = {d:.3} µm")).unwrap_or_default();
         let solve = r
             .constraint
@@ -314,6 +315,12 @@ fn execute(
                 format!("  constraint: {} its, {} Stokes solves{local}", c.iterations, c.stokes_solves)
             })
             .unwrap_or_default();
+        let solve = match run.sim.last_elastic() {
+            Some(e) => {
+                format!("  max |ΔA/A| = {area:.1e}  implicit: {} Newton, {} GMRES its", e.newton, e.krylov)
+            }
+            None => solve,
+        };
         let k = run.sim.steps;
         progress
             .bar

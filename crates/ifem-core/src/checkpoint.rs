@@ -40,6 +40,9 @@ pub struct RunState {
     pub radial_history: Vec<(f64, f64)>,
     /// Largest |V/V₀ − 1| so far.
     pub max_drift: f64,
+    /// Largest |A/A₀ − 1| of the outer surface so far.
+    #[serde(default)]
+    pub max_area_drift: f64,
     /// The last step's report.
     pub last: Option<StepReport>,
     /// Wall-clock seconds spent stepping so far.

@@ -5,6 +5,7 @@ use ifem_core::CoreError;
 use ifem_core::cells::{CellModel, Placement, check_cells_fit};
 use ifem_core::effects::Effects;
 use ifem_core::scene::Scene;
+use ifem_rkpm::material::MooneyRivlin;
 
 fn err(text: &str) -> String {
     match Scene::from_toml(text) {
@@ -19,10 +20,10 @@ fn defaults_are_the_papers() {
     assert_eq!(s.domain().unwrap().size_um, [32.0, 20.0, 10.0]);
     assert_eq!(s.flow.viscosity_pa_s, 1e-3);
     assert_eq!(s.time.dt_s, 1e-3);
-    assert_eq!(s.cells.nodes, 1743);
-    assert_eq!(s.cells.radius_um, 5.0);
+    assert_eq!(s.cells.nodes(), 1743);
+    assert_eq!(s.cells.radius(), 5.0);
     let m = s.material().unwrap();
-    assert_eq!((m.c1, m.c2), (2.57e5, 2.57e4));
+    assert_eq!(m, MooneyRivlin::new(2.57e5, 2.57e4).unwrap().into());
     assert!(s.placements().unwrap().is_empty());
 }
 
@@ -201,4 +202,34 @@ mod mutated_scenes {
             }
         }
     }
+}
+
+#[test]
+fn the_effect_table_switches_deformation_on_for_physiological_cells_only() {
+    // the printed cells: Ca = μγ̇a/G_s ~ 1e-7, De/G_s ~ 4e-5 — rigid
+    let s = Scene::from_toml("[[cells.rouleau]]\ncount = 2\n[aggregation]\n").unwrap();
+    let (e, n) = Effects::resolve(&s, 2).unwrap();
+    assert!(!e.deformation && n.capillary < 1e-5 && n.adhesion_deformation < 1e-4, "{n:?}");
+    assert!(e.reasons.iter().any(|r| r.starts_with("rigid cells")), "{:?}", e.reasons);
+    // a physiological cell at 10 1/s in plasma: Ca = 1.2e-3 × 10 × 3.91 / 5.3 = 8.85e-3
+    let phys = "[flow]\nshear_rate_per_s = 10.0\nviscosity_pa_s = 1.2e-3\n[cells]\nstiffness = \"physiological\"\n[[cells.rouleau]]\ncount = 2\n";
+    let s = Scene::from_toml(phys).unwrap();
+    assert_eq!((s.cells.radius(), s.cells.thickness(), s.cells.nodes()), (3.91, 0.32, 1000));
+    let (e, n) = Effects::resolve(&s, 2).unwrap();
+    assert!((n.capillary / 8.85e-3 - 1.0).abs() < 0.01, "Ca = {}", n.capillary);
+    assert!(e.deformation && e.reasons.iter().any(|r| r.starts_with("deformation on")), "{:?}", e.reasons);
+    // at 0.5 1/s without aggregation the same cells are rigid (Ca = 4.4e-4); the coarse-grained
+    // Morse well (De = 4.1 µJ/m², De/G_s = 0.77) deforms them
+    let slow = phys.replace("10.0", "0.5");
+    let (e, _) = Effects::resolve(&Scene::from_toml(&slow).unwrap(), 2).unwrap();
+    assert!(!e.deformation);
+    let (e, n) = Effects::resolve(
+        &Scene::from_toml(&format!("{slow}[aggregation]\nrange = \"coarse-grained\"\n")).unwrap(),
+        2,
+    )
+    .unwrap();
+    assert!(e.deformation && (n.adhesion_deformation / (4.1 / 5.3) - 1.0).abs() < 1e-9, "{n:?}");
+    // the printed presets' C1/C2 overrides do not apply to the Yeoh shell
+    let err = Scene::from_toml(&phys.replace("stiffness", "c1_pa = 1.0\nstiffness")).unwrap_err().to_string();
+    assert!(err.contains("cells.c1_pa") && err.contains("physiological"), "{err}");
 }

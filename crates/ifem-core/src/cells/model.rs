@@ -78,6 +78,17 @@ impl CellModel {
             .sum()
     }
 
+    /// Area of the outer surface (µm²) at particle positions `x`.
+    pub fn surface_area(&self, x: &[Point3<f64>]) -> f64 {
+        let s = self.surface_positions(x);
+        self.membrane
+            .surface
+            .triangles
+            .iter()
+            .map(|t| 0.5 * (s[t[1]] - s[t[0]]).cross(&(s[t[2]] - s[t[0]])).norm())
+            .sum()
+    }
+
     /// Volume-weighted centre of the particles (µm, unwrapped).
     pub fn center(&self, x: &[Point3<f64>]) -> Point3<f64> {
         let v = &self.membrane.volumes;

@@ -121,7 +121,8 @@ impl Coupled<'_> {
         let start = self.im.cells.positions.clone();
         let mut stats = ElasticStats::default();
         // predictor: the last step's particle velocities (the cell-free flow at the first step)
-        let guess = self.im.last_velocity.take().filter(|v| v.len() == v0.len()).unwrap_or_else(|| v0.clone());
+        let guess =
+            self.im.last_velocity.take().filter(|v| v.len() == v0.len()).unwrap_or_else(|| v0.clone());
         self.im.cells.advance(&guess, h);
         let mut eval = match self.evaluate(&t, &start, &v0, h, &mut stats) {
             Ok(e) => e,
@@ -259,7 +260,8 @@ impl Coupled<'_> {
         });
         let b: Vec<f64> = eval.residual.iter().map(|r| -r).collect();
         let mut delta = vec![0.0; n];
-        let opts = GmresOptions { restart: 60, max_iter: MAX_KRYLOV, rel_tol: KRYLOV_TOL, abs_tol: 0.1 * tol };
+        let opts =
+            GmresOptions { restart: 60, max_iter: MAX_KRYLOV, rel_tol: KRYLOV_TOL, abs_tol: 0.1 * tol };
         let result = Fgmres::new().solve(&op, &Identity, &b, &mut delta, &opts);
         stats.krylov += products.get();
         stats.stokes_solves += products.get();

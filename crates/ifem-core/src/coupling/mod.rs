@@ -114,6 +114,7 @@ struct Immersed {
     elements: NodeElements,
     /// Volume, outer surface and centre of each cell at set-up.
     initial_volumes: Vec<f64>,
+    initial_areas: Vec<f64>,
     initial_surfaces: Vec<Vec<Point3<f64>>>,
     initial_centers: Vec<Point3<f64>>,
     /// Factor α of the implicit term in use.
@@ -241,6 +242,7 @@ impl Simulation {
         };
         sim.immersed = Some(Immersed {
             initial_volumes: cells.positions.iter().map(|x| model.enclosed_volume(x)).collect(),
+            initial_areas: cells.positions.iter().map(|x| model.surface_area(x)).collect(),
             initial_surfaces: cells.positions.iter().map(|x| model.surface_positions(x)).collect(),
             initial_centers: cells.positions.iter().map(|x| model.center(x)).collect(),
             cells,

@@ -120,7 +120,8 @@ impl StepOptions {
     /// (`benches/RESULTS.md`, Table 1 on both paths).
     pub fn fluid_solver(&self, solver: &SolverOptions) -> SolverOptions {
         let mut s = solver.clone();
-        let fixed_operator = matches!(self.form, StiffeningForm::RigidCells | StiffeningForm::ImplicitElastic);
+        let fixed_operator =
+            matches!(self.form, StiffeningForm::RigidCells | StiffeningForm::ImplicitElastic);
         if fixed_operator && s.kind == SolverKind::Auto {
             s.direct_max_unknowns = usize::MAX;
         }

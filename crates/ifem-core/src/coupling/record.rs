@@ -86,6 +86,9 @@ pub struct StepReport {
     pub elastic_energy: f64,
     /// Enclosed volume of each cell over its initial volume.
     pub relative_volumes: Vec<f64>,
+    /// Outer-surface area of each cell over its initial area.
+    #[serde(default)]
+    pub relative_areas: Vec<f64>,
     /// Centre of each cell (µm, unwrapped).
     pub centers: Vec<[f64; 3]>,
     /// Disc axis of each cell.

@@ -133,13 +133,15 @@ impl Simulation {
         substeps: usize,
     ) -> StepReport {
         let (mut relative_volumes, mut centers, mut axes) = (Vec::new(), Vec::new(), Vec::new());
+        let mut relative_areas = Vec::new();
         let (mut radial_distance, mut cell_free) = (None, None);
         if let Some(im) = &self.immersed {
             let model = &im.cells.model;
             let mut points = Vec::new();
             let mut c_pts = Vec::new();
-            for (x, v0) in im.cells.positions.iter().zip(&im.initial_volumes) {
+            for ((x, v0), a0) in im.cells.positions.iter().zip(&im.initial_volumes).zip(&im.initial_areas) {
                 relative_volumes.push(model.enclosed_volume(x) / v0);
+                relative_areas.push(model.surface_area(x) / a0);
                 let c = model.center(x);
                 centers.push([c.x, c.y, c.z]);
                 c_pts.push(c);
@@ -161,6 +163,7 @@ impl Simulation {
             adhesion_energy,
             elastic_energy,
             relative_volumes,
+            relative_areas,
             centers,
             axes,
             spins,

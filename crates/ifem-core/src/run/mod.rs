@@ -247,6 +247,9 @@ impl Run {
         for v in &r.relative_volumes {
             self.state.max_drift = self.state.max_drift.max((v - 1.0).abs());
         }
+        for a in &r.relative_areas {
+            self.state.max_area_drift = self.state.max_area_drift.max((a - 1.0).abs());
+        }
         self.state.last = Some(r);
         let (steps, finished) = (self.sim.steps, self.finished());
         let out = self.scene.output.clone();

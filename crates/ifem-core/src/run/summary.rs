@@ -30,6 +30,8 @@ pub struct Summary {
     pub adhesion_energy_final: f64,
     /// Largest |V/V0 − 1| of any cell at any step.
     pub max_volume_drift: f64,
+    /// Largest |A/A0 − 1| of any cell's outer surface at any step.
+    pub max_area_drift: f64,
     /// Steps taken.
     pub steps: usize,
     /// Wall-clock seconds per step.
@@ -116,6 +118,7 @@ impl Run {
             mu_relative: mu / self.scene.flow.viscosity_pa_s,
             adhesion_energy_final: last.map_or(0.0, |r| r.adhesion_energy),
             max_volume_drift: self.state.max_drift,
+            max_area_drift: self.state.max_area_drift,
             steps,
             seconds_per_step: if steps > 0 { self.state.stepping_seconds / steps as f64 } else { 0.0 },
             time_s: self.sim.time,
@@ -169,7 +172,13 @@ pub(super) fn parameter_set(scene: &Scene, sim: &Simulation, aggregation: bool) 
             "paper printed values (Morse De = {} µJ/m², β = {} 1/nm, r0 = {} nm, cutoff {} µm)",
             a.de_uj_per_m2, a.beta_per_nm, a.r0_nm, a.cutoff_um
         ),
+        _ if scene.cells.is_physiological() => "no aggregation".into(),
         _ => "paper printed values (no aggregation)".into(),
+    };
+    let agg = if scene.cells.is_physiological() {
+        format!("physiological cells (a calibrated preset, not the paper's printed cells); {agg}")
+    } else {
+        agg
     };
     let material = match scene.material() {
         Ok(CellMaterial::MooneyRivlin(m)) => format!("C1 = {:.4e} Pa, C2 = {:.4e} Pa", m.c1, m.c2),

@@ -19,9 +19,9 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::cells::CellMaterial;
 use ifem_aggregation::{InteractionRange, Morse};
 use ifem_rkpm::cell::{EvansFung, MembraneParams};
-use crate::cells::CellMaterial;
 
 use crate::cells::Placement;
 use crate::coupling::{Integrator, StepOptions};

@@ -84,7 +84,10 @@ impl PhysiologicalCell {
         ];
         // k_a = 0: no area constraint (a spherical capsule, which could not deform with one)
         if !(self.area_modulus.is_finite() && self.area_modulus >= 0.0) {
-            return Err(invalid("area_modulus", format!("must be finite and ≥ 0, got {}", self.area_modulus)));
+            return Err(invalid(
+                "area_modulus",
+                format!("must be finite and ≥ 0, got {}", self.area_modulus),
+            ));
         }
         if !(self.hardening.is_finite() && self.hardening >= 0.0) {
             return Err(invalid("hardening", format!("must be finite and ≥ 0, got {}", self.hardening)));
