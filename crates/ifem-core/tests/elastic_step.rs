@@ -4,7 +4,7 @@
 
 use std::sync::Arc;
 
-use nalgebra::{Matrix2, Point3};
+use nalgebra::Point3;
 
 use ifem_core::cells::{CellModel, CellSpec, Placement};
 use ifem_core::coupling::{ShearBox, Simulation, StepOptions, StiffeningForm};
@@ -21,22 +21,19 @@ fn capsule(nodes: usize) -> (Arc<CellModel>, PhysiologicalCell) {
     (Arc::new(CellModel::new(cell.membrane_params(nodes)).unwrap()), cell)
 }
 
-/// Taylor deformation (L − B)/(L + B) of the outer surface in the shear plane (x, y), from the
-/// second moments of its vertices.
+/// Taylor deformation (L − B)/(L + B) in the shear plane (x, y) of the ellipsoid with the
+/// enclosed region's second moments ([`CellModel::equivalent_ellipsoid`]), axis along z.
 fn taylor(model: &CellModel, x: &[Point3<f64>]) -> f64 {
-    let s = model.surface_positions(x);
-    let c = s.iter().map(|p| p.coords).sum::<nalgebra::Vector3<f64>>() / s.len() as f64;
-    let mut m = Matrix2::zeros();
-    for p in &s {
-        let d = nalgebra::Vector2::new(p.x - c.x, p.y - c.y);
-        m += d * d.transpose();
-    }
-    let e = m.symmetric_eigenvalues();
-    let (l, b) = (e.max().sqrt(), e.min().sqrt());
+    let (axes, dirs) = model.equivalent_ellipsoid(x);
+    // the two axes closest to the shear plane
+    let mut inplane: Vec<f64> = (0..3).filter(|&k| dirs[(2, k)].abs() < 0.7).map(|k| axes[k]).collect();
+    inplane.sort_by(|a, b| b.total_cmp(a));
+    let (l, b) = (inplane[0], inplane[inplane.len() - 1]);
     (l - b) / (l + b)
 }
 
-/// What a run measured: D averaged over its steps, the largest |V/V0 − 1|, the most Newton
+/// What a run measured: D averaged over its time (trapezoid rule over the step ends, the start
+/// included, so that a run of 5 steps and one of 500 average the same function), the largest |V/V0 − 1|, the most Newton
 /// iterations of a step, and the Stokes solves per step.
 #[derive(Debug)]
 struct Measured {
@@ -49,19 +46,32 @@ struct Measured {
 /// The capsule of `nodes` particles at the box centre, axis along the vorticity, in shear at
 /// 10 1/s in plasma (1.2 mPa·s; Ca = μγ̇a/G_s = 8.9e-3) with step `dt`.
 fn capsule_in_shear(dt: f64, nodes: usize) -> (Simulation, Arc<CellModel>) {
+    capsule_on_mesh(dt, nodes, [16, 12, 8])
+}
+
+fn capsule_on_mesh(dt: f64, nodes: usize, elements: [usize; 3]) -> (Simulation, Arc<CellModel>) {
+    capsule_in_box(dt, nodes, [24.0, 16.0, 12.0], elements)
+}
+
+fn capsule_in_box(
+    dt: f64,
+    nodes: usize,
+    size: [f64; 3],
+    elements: [usize; 3],
+) -> (Simulation, Arc<CellModel>) {
     let (model, cell) = capsule(nodes);
     let spec = CellSpec {
         model: model.clone(),
         material: cell.material().unwrap().into(),
         area_volume: Some(cell.penalty(&model.membrane).unwrap()),
-        placements: vec![Placement::new([12.0, 0.0, 0.0], [0.0, 0.0, 1.0]).unwrap()],
+        placements: vec![Placement::new([0.5 * size[0], 0.0, 0.0], [0.0, 0.0, 1.0]).unwrap()],
         elasticity: true,
         buoyancy: 0.0,
         anchors: Vec::new(),
     };
     let geometry = ShearBox {
-        size: [24.0, 16.0, 12.0],
-        elements: [16, 12, 8],
+        size,
+        elements,
         band_half_width: 0.0,
         band_ratio: 1.0,
         shear_rate: 10.0,
@@ -75,7 +85,8 @@ fn capsule_in_shear(dt: f64, nodes: usize) -> (Simulation, Arc<CellModel>) {
 fn measure(sim: &mut Simulation, model: &CellModel, duration: f64) -> Measured {
     let dt = sim.options.dt;
     let steps = (duration / dt).round() as usize;
-    let (mut sum, mut volume_change, mut max_newton) = (0.0, 0.0f64, 0);
+    let d0 = taylor(model, &sim.cells().unwrap().positions[0]);
+    let (mut sum, mut volume_change, mut max_newton) = (0.5 * d0, 0.0f64, 0);
     let solves0 = sim.counters.fluid_solves;
     for k in 0..steps {
         let r = sim.step().unwrap();
@@ -83,7 +94,7 @@ fn measure(sim: &mut Simulation, model: &CellModel, duration: f64) -> Measured {
         let e = sim.last_elastic().unwrap();
         max_newton = max_newton.max(e.newton);
         let d = taylor(model, &sim.cells().unwrap().positions[0]);
-        sum += d;
+        sum += if k + 1 == steps { 0.5 * d } else { d };
         if std::env::var_os("IFEM_TRACE").is_some() {
             eprintln!(
                 "dt {dt} step {k}: D = {d:.5}, |V/V0 - 1| = {volume_change:.1e}, newton {}, krylov {}, |R| {:.2e}",
@@ -135,7 +146,9 @@ fn explore() {
     let until: f64 = std::env::var("UNTIL").unwrap().parse().unwrap();
     let nodes: usize = std::env::var("NODES").unwrap().parse().unwrap();
     let t0 = std::time::Instant::now();
-    let (mut sim, model) = capsule_in_shear(dt, nodes);
+    let e: Vec<usize> = std::env::var("ELEMENTS").unwrap().split(',').map(|v| v.parse().unwrap()).collect();
+    let b: Vec<f64> = std::env::var("SIZE").unwrap().split(',').map(|v| v.parse().unwrap()).collect();
+    let (mut sim, model) = capsule_in_box(dt, nodes, [b[0], b[1], b[2]], [e[0], e[1], e[2]]);
     let r = measure(&mut sim, &model, until);
     eprintln!("{r:?} in {:.1} s; {:?}", t0.elapsed().as_secs_f64(), sim.breakdown);
 }

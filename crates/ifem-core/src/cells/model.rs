@@ -89,6 +89,49 @@ impl CellModel {
             .sum()
     }
 
+    /// The ellipsoid with the same volume second moments as the region the outer surface
+    /// encloses: its semi-axes (µm, longest first) and their directions (columns). For a solid
+    /// ellipsoid ∫ x xᵀ dV = V/5 diag(a²), so a_k = √(5 λ_k / V). Unlike the moments of the
+    /// surface's material points, this does not depend on how the membrane is distributed over
+    /// the surface (tank-treading moves it). Each triangle adds the tetrahedron it spans with the
+    /// centroid: ∫ x xᵀ = V_t/20 (Σ v vᵀ + (Σ v)(Σ v)ᵀ) over its four corners.
+    pub fn equivalent_ellipsoid(&self, x: &[Point3<f64>]) -> (Vector3<f64>, Matrix3<f64>) {
+        let s = self.surface_positions(x);
+        let c = centroid_of(&s);
+        let (mut volume, mut m) = (0.0, Matrix3::zeros());
+        for t in &self.membrane.surface.triangles {
+            let v = [s[t[0]] - c, s[t[1]] - c, s[t[2]] - c];
+            let vt = v[0].dot(&v[1].cross(&v[2])) / 6.0;
+            let sum = v[0] + v[1] + v[2];
+            let outer: Matrix3<f64> = v.iter().map(|a| a * a.transpose()).sum();
+            m += (outer + sum * sum.transpose()) * (vt / 20.0);
+            volume += vt;
+        }
+        // about the region's own centre of volume
+        let first: Vector3<f64> = self
+            .membrane
+            .surface
+            .triangles
+            .iter()
+            .map(|t| {
+                let v = [s[t[0]] - c, s[t[1]] - c, s[t[2]] - c];
+                (v[0] + v[1] + v[2]) * (v[0].dot(&v[1].cross(&v[2])) / 24.0)
+            })
+            .sum();
+        let centre = first / volume;
+        m -= centre * centre.transpose() * volume;
+        let eig = m.symmetric_eigen();
+        let mut order: Vec<usize> = (0..3).collect();
+        order.sort_by(|&a, &b| eig.eigenvalues[b].total_cmp(&eig.eigenvalues[a]));
+        let axes = Vector3::from_fn(|k, _| (5.0 * eig.eigenvalues[order[k]].max(0.0) / volume).sqrt());
+        let dirs = Matrix3::from_columns(&[
+            eig.eigenvectors.column(order[0]).into_owned(),
+            eig.eigenvectors.column(order[1]).into_owned(),
+            eig.eigenvectors.column(order[2]).into_owned(),
+        ]);
+        (axes, dirs)
+    }
+
     /// Volume-weighted centre of the particles (µm, unwrapped).
     pub fn center(&self, x: &[Point3<f64>]) -> Point3<f64> {
         let v = &self.membrane.volumes;

@@ -29,7 +29,7 @@
 use std::cell::{Cell, RefCell};
 use std::time::Instant;
 
-use nalgebra::{Point3, Vector3};
+use nalgebra::Point3;
 
 use ifem_fluid::StokesFlow;
 use ifem_linalg::krylov::{Fgmres, FnOperator, GmresOptions, Identity};
@@ -73,6 +73,8 @@ struct Evaluation {
     velocity: Vec<[f64; 3]>,
     /// Rigid spins of the motion Φ_h.
     spins: Vec<[f64; 3]>,
+    /// Φ_h(xⁿ, v(x)), flattened.
+    end: Vec<f64>,
     /// R = x − Φ_h(xⁿ, v(x)), flattened.
     residual: Vec<f64>,
 }
@@ -87,6 +89,11 @@ impl Evaluation {
     }
 }
 
+/// Whether `IFEM_CORE_TRACE` asks for the Newton iterations on stderr.
+fn trace() -> bool {
+    std::env::var_os("IFEM_CORE_TRACE").is_some()
+}
+
 /// Masters of the fluid mesh (the transfer's columns).
 fn n_masters(flow: &StokesFlow) -> usize {
     flow.disc.dofs.master.iter().copied().max().map_or(0, |m| m + 1)
@@ -97,6 +104,31 @@ fn mobility(flow: &StokesFlow, t: &Transfer, f: &[[f64; 3]]) -> Result<Vec<[f64;
     let loads = pad(flow, t.spread(f)?);
     let u = flow.plain_response(&loads, 1)?;
     t.interpolate(&u[..n_masters(flow)])
+}
+
+/// `DΦ_h(xⁿ, v)[w]` (flattened) by a forward difference: the perturbed velocities move the
+/// particles by about 1e-4 µm more, far above round-off and far below the rotation's curvature.
+fn motion_derivative(
+    cells: &CellSet,
+    start: &[Vec<Point3<f64>>],
+    eval: &Evaluation,
+    w: &[[f64; 3]],
+    h: f64,
+) -> Vec<f64> {
+    let wmax = w.iter().flatten().fold(0.0f64, |m, a| m.max(a.abs()));
+    if wmax == 0.0 {
+        return vec![0.0; eval.end.len()];
+    }
+    let eps = 1e-4 / (h * wmax);
+    let v: Vec<[f64; 3]> = eval
+        .velocity
+        .iter()
+        .zip(w)
+        .map(|(a, b)| [a[0] + eps * b[0], a[1] + eps * b[1], a[2] + eps * b[2]])
+        .collect();
+    let mut moved = CellSet { positions: start.to_vec(), ..cells.clone() };
+    moved.advance(&v, h);
+    flat(&moved.positions).iter().zip(&eval.end).map(|(a, b)| (a - b) / eps).collect()
 }
 
 fn flat(x: &[Vec<Point3<f64>>]) -> Vec<f64> {
@@ -137,7 +169,8 @@ impl Coupled<'_> {
                 return Err(self.unconverged(stats, eval.max_norm(), tol, h));
             }
             stats.newton += 1;
-            let delta = self.newton_direction(&t, &eval, h, tol, &mut stats)?;
+            let krylov = stats.krylov;
+            let delta = self.newton_direction(&t, (&start, &eval), h, tol, &mut stats)?;
             let y = flat(&self.im.cells.positions);
             let mut s = 1.0;
             eval = loop {
@@ -152,6 +185,14 @@ impl Coupled<'_> {
                     _ => s *= 0.5,
                 }
             };
+            if trace() {
+                eprintln!(
+                    "implicit elastic: Newton {}: max |R| {:.3e} µm, GMRES {}, step {s}",
+                    stats.newton,
+                    eval.max_norm(),
+                    stats.krylov - krylov
+                );
+            }
         }
         stats.residual = eval.max_norm();
         // the field of the step's end: u = A⁻¹(f_walls + Wᵀ F(x))
@@ -201,16 +242,8 @@ impl Coupled<'_> {
         let cells = &self.im.cells;
         let mut end = CellSet { positions: start.to_vec(), ..cells.clone() };
         let spins = end.advance(&velocity, h);
-        let residual: Vec<f64> = cells
-            .positions
-            .iter()
-            .flatten()
-            .zip(end.positions.iter().flatten())
-            .flat_map(|(y, p)| {
-                let r: Vector3<f64> = y - p;
-                [r.x, r.y, r.z]
-            })
-            .collect();
+        let end = flat(&end.positions);
+        let residual: Vec<f64> = flat(&cells.positions).iter().zip(&end).map(|(y, p)| y - p).collect();
         if residual.iter().any(|r| !r.is_finite()) {
             return Err(CoreError::Diverged {
                 step: self.steps,
@@ -219,14 +252,17 @@ impl Coupled<'_> {
                 last_good: None,
             });
         }
-        Ok(Evaluation { forces, velocity, spins, residual })
+        Ok(Evaluation { forces, velocity, spins, end, residual })
     }
 
-    /// GMRES for `(I + h M K) δ = −R` at the present positions.
+    /// GMRES for `J δ = −R` at the present positions, `J δ = δ + DΦ_h[M K δ]` (the velocity
+    /// changes by `−M K δ`). `DΦ_h` is `h` but for the exact rotation of the rigid part, whose
+    /// turn `ω h` (0.05 at 10 1/s and h = 10 ms) would otherwise cap Newton's contraction near
+    /// `ω h`: it is taken as a difference quotient of the cheap particle motion.
     fn newton_direction(
         &mut self,
         t: &Transfer,
-        eval: &Evaluation,
+        (start, eval): (&[Vec<Point3<f64>>], &Evaluation),
         h: f64,
         tol: f64,
         stats: &mut ElasticStats,
@@ -245,11 +281,10 @@ impl Coupled<'_> {
             let s: Vec<[f64; 3]> = x.chunks(3).map(|c| [c[0], c[1], c[2]]).collect();
             let mv = cells.apply_stiffness(&k, &s).and_then(|ks| mobility(flow, t, &ks));
             match mv {
-                Ok(mv) => {
-                    for (i, v) in mv.iter().enumerate() {
-                        for d in 0..3 {
-                            y[3 * i + d] = x[3 * i + d] + h * v[d];
-                        }
+                Ok(w) => {
+                    let dphi = motion_derivative(cells, start, eval, &w, h);
+                    for ((yi, xi), di) in y.iter_mut().zip(x).zip(dphi) {
+                        *yi = xi + di;
                     }
                 }
                 Err(e) => {
