@@ -11,9 +11,13 @@
 //!
 //! `-- --rejudge [--out DIR]` re-judges the full report stored in DIR without running anything:
 //! the trend verdicts recomputed by the current code from the stored measurements, the plots
-//! redrawn, every other case copied as measured ([`stored`]).
+//! redrawn, every other case copied as measured ([`stored`]). `--remeasure tweezers,capsule`
+//! with it measures those groups again at full size (the physiological cell in optical
+//! tweezers; the capsule in shear, [`capsule`]) and puts them in place of the stored ones, so a
+//! report whose sweeps are not at hand can take new cases.
 
 mod accuracy;
+mod capsule;
 mod cells;
 mod stored;
 mod table2;
@@ -397,14 +401,28 @@ fn write_report(out: &Path, r: &Report) -> Result<()> {
     Ok(())
 }
 
-/// Re-judges the full report stored in `out` ([`stored`]).
-fn rejudge(out: &Path) -> Result<()> {
+/// The groups `--remeasure` accepts, with the start of their cases' names.
+const GROUPS: [(&str, &str); 2] = [("tweezers", "optical tweezers"), ("capsule", "capsule in shear")];
+
+/// Re-judges the full report stored in `out` ([`stored`]), the groups in `remeasure` measured
+/// again.
+fn rejudge(out: &Path, remeasure: &[&str]) -> Result<()> {
     let sweeps = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("sweeps");
-    let s = stored::load(out, &sweeps)?;
-    let new = trends::cases(&s.trends, &s.accuracy.rows)?;
+    let mut s = stored::load(out, &sweeps)?;
+    let mut new = trends::cases(&s.trends, &s.accuracy.rows)?;
+    let prefixes: Vec<&str> =
+        GROUPS.iter().filter(|(g, _)| remeasure.contains(g)).map(|(_, prefix)| *prefix).collect();
+    for g in remeasure {
+        match *g {
+            "tweezers" => new.extend(tweezers::cases(false)?),
+            "capsule" => new.extend(capsule::cases(false)?),
+            other => anyhow::bail!("--remeasure: unknown group `{other}` (expected tweezers, capsule)"),
+        }
+        s.sources.push(format!("the {g} cases measured by this run"));
+    }
     let (mut cases, mut raw_cases) = (Vec::new(), Vec::new());
     for (c, raw) in s.cases.into_iter().zip(s.raw_cases) {
-        if !trends::is_trend_case(&c.name) {
+        if !trends::is_trend_case(&c.name) && !prefixes.iter().any(|p| c.name.starts_with(p)) {
             cases.push(c);
             raw_cases.push(Some(raw));
         }
@@ -440,22 +458,30 @@ fn main() -> Result<()> {
     }
     let quick = args.iter().any(|a| a == "--quick");
     let rejudge_only = args.iter().any(|a| a == "--rejudge");
+    let remeasure: Vec<&str> = args
+        .iter()
+        .position(|a| a == "--remeasure")
+        .and_then(|i| args.get(i + 1))
+        .map(|g| g.split(',').collect())
+        .unwrap_or_default();
     let out = args
         .iter()
         .position(|a| a == "--out")
         .and_then(|i| args.get(i + 1))
         .map(PathBuf::from)
         .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("report"));
-    if let Some(bad) =
-        args.iter().find(|a| a.starts_with("--") && !["--quick", "--out", "--rejudge"].contains(&a.as_str()))
+    if let Some(bad) = args
+        .iter()
+        .find(|a| a.starts_with("--") && !["--quick", "--out", "--rejudge", "--remeasure"].contains(&a.as_str()))
     {
-        anyhow::bail!("unknown option `{bad}` (expected --quick, --rejudge, --out DIR)");
+        anyhow::bail!("unknown option `{bad}` (expected --quick, --rejudge [--remeasure GROUPS], --out DIR)");
     }
     anyhow::ensure!(!(quick && rejudge_only), "--rejudge re-judges a full report; it takes no --quick");
+    anyhow::ensure!(remeasure.is_empty() || rejudge_only, "--remeasure goes with --rejudge");
     std::fs::create_dir_all(&out)
         .with_context(|| format!("creating the report directory {}", out.display()))?;
     if rejudge_only {
-        return rejudge(&out);
+        return rejudge(&out, &remeasure);
     }
     let t0 = Instant::now();
     let mut cases = vec![couette()?, plane_poiseuille(quick)?];
@@ -470,6 +496,7 @@ fn main() -> Result<()> {
     cases.push(cells::einstein_case(&markers, cells::Holding::Markers));
     cells::einstein_plot(&einstein, &out.join("einstein.png"))?;
     cases.extend(tweezers::cases(quick)?);
+    cases.extend(capsule::cases(quick)?);
     let (mut acc, mut data) = (None, None);
     if !quick {
         // the accuracy tables first: the trend cases are judged against the time-step table

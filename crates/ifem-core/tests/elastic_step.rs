@@ -12,24 +12,12 @@ use ifem_fluid::SolverOptions;
 use ifem_rkpm::cell::{EvansFung, PhysiologicalCell};
 
 /// A capsule: the physiological shell on a sphere of R0 = 3.91 µm, only the volume constrained.
-fn capsule(nodes: usize) -> (Arc<CellModel>, PhysiologicalCell) {
-    let cell = PhysiologicalCell {
-        shape: EvansFung::sphere(3.91).unwrap(),
-        area_modulus: 0.0,
-        ..PhysiologicalCell::default()
-    };
-    (Arc::new(CellModel::new(cell.membrane_params(nodes)).unwrap()), cell)
+fn capsule() -> PhysiologicalCell {
+    PhysiologicalCell { shape: EvansFung::sphere(3.91).unwrap(), area_modulus: 0.0, ..PhysiologicalCell::default() }
 }
 
-/// Taylor deformation (L − B)/(L + B) in the shear plane (x, y) of the ellipsoid with the
-/// enclosed region's second moments ([`CellModel::equivalent_ellipsoid`]), axis along z.
 fn taylor(model: &CellModel, x: &[Point3<f64>]) -> f64 {
-    let (axes, dirs) = model.equivalent_ellipsoid(x);
-    // the two axes closest to the shear plane
-    let mut inplane: Vec<f64> = (0..3).filter(|&k| dirs[(2, k)].abs() < 0.7).map(|k| axes[k]).collect();
-    inplane.sort_by(|a, b| b.total_cmp(a));
-    let (l, b) = (inplane[0], inplane[inplane.len() - 1]);
-    (l - b) / (l + b)
+    model.taylor_deformation(x).0
 }
 
 /// What a run measured: D averaged over its time (trapezoid rule over the step ends, the start
@@ -59,16 +47,9 @@ fn capsule_in_box(
     size: [f64; 3],
     elements: [usize; 3],
 ) -> (Simulation, Arc<CellModel>) {
-    let (model, cell) = capsule(nodes);
-    let spec = CellSpec {
-        model: model.clone(),
-        material: cell.material().unwrap().into(),
-        area_volume: Some(cell.penalty(&model.membrane).unwrap()),
-        placements: vec![Placement::new([0.5 * size[0], 0.0, 0.0], [0.0, 0.0, 1.0]).unwrap()],
-        elasticity: true,
-        buoyancy: 0.0,
-        anchors: Vec::new(),
-    };
+    let placement = Placement::new([0.5 * size[0], 0.0, 0.0], [0.0, 0.0, 1.0]).unwrap();
+    let spec = CellSpec::physiological(&capsule(), nodes, vec![placement]).unwrap();
+    let model = spec.model.clone();
     let geometry = ShearBox {
         size,
         elements,

@@ -132,6 +132,24 @@ impl CellModel {
         (axes, dirs)
     }
 
+    /// Taylor deformation D = (L − B)/(L + B) of the cell in the shear plane (x, y), and the
+    /// inclination θ (rad, in (−π/2, π/2]) of its long axis to the flow direction x: L and B the
+    /// longest and shortest of the [`Self::equivalent_ellipsoid`] axes lying nearest that plane.
+    pub fn taylor_deformation(&self, x: &[Point3<f64>]) -> (f64, f64) {
+        let (axes, dirs) = self.equivalent_ellipsoid(x);
+        // the axis nearest the vorticity z is left out
+        let off = (0..3).max_by(|&a, &b| dirs[(2, a)].abs().total_cmp(&dirs[(2, b)].abs())).unwrap_or(2);
+        let inplane: Vec<usize> = (0..3).filter(|&k| k != off).collect();
+        let (l, b) = (inplane[0], inplane[1]);
+        let mut theta = dirs[(1, l)].atan2(dirs[(0, l)]);
+        if theta > std::f64::consts::FRAC_PI_2 {
+            theta -= std::f64::consts::PI;
+        } else if theta <= -std::f64::consts::FRAC_PI_2 {
+            theta += std::f64::consts::PI;
+        }
+        ((axes[l] - axes[b]) / (axes[l] + axes[b]), theta)
+    }
+
     /// Volume-weighted centre of the particles (µm, unwrapped).
     pub fn center(&self, x: &[Point3<f64>]) -> Point3<f64> {
         let v = &self.membrane.volumes;

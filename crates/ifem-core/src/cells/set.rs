@@ -10,7 +10,7 @@ use rayon::prelude::*;
 
 use ifem_aggregation::surface_force::ForceJacobian;
 use ifem_aggregation::{Morse, Surface, SurfaceInteraction};
-use ifem_rkpm::cell::{AreaVolume, RankOne};
+use ifem_rkpm::cell::{AreaVolume, PhysiologicalCell, RankOne};
 use ifem_rkpm::material::Material;
 use ifem_rkpm::solid::{BlockSparse, Parallelism};
 
@@ -102,6 +102,27 @@ pub struct SolidStiffness {
     tangents: Vec<BlockSparse>,
     penalties: Vec<(BlockSparse, [RankOne; 2])>,
     aggregation: Option<ForceJacobian>,
+}
+
+impl CellSpec {
+    /// Elastic, neutrally buoyant, free physiological cells ([`PhysiologicalCell`]) of about
+    /// `nodes` particles at `placements`: the Yeoh shell and the area and volume constraints.
+    pub fn physiological(
+        cell: &PhysiologicalCell,
+        nodes: usize,
+        placements: Vec<Placement>,
+    ) -> Result<Self, CoreError> {
+        let model = Arc::new(CellModel::new(cell.membrane_params(nodes))?);
+        Ok(CellSpec {
+            material: cell.material()?.into(),
+            area_volume: Some(cell.penalty(&model.membrane)?),
+            model,
+            placements,
+            elasticity: true,
+            buoyancy: 0.0,
+            anchors: Vec::new(),
+        })
+    }
 }
 
 impl CellSet {
