@@ -45,7 +45,11 @@ struct Point {
 }
 
 fn capsule() -> Result<PhysiologicalCell> {
-    Ok(PhysiologicalCell { shape: EvansFung::sphere(3.91)?, area_modulus: 0.0, ..PhysiologicalCell::default() })
+    Ok(PhysiologicalCell {
+        shape: EvansFung::sphere(3.91)?,
+        area_modulus: 0.0,
+        ..PhysiologicalCell::default()
+    })
 }
 
 fn measure(elements: usize) -> Result<Point> {
@@ -97,8 +101,8 @@ pub fn cases(quick: bool) -> Result<Vec<Case>> {
     // (h1^p − h2^p)/(h2^p − h3^p) for p by bisection; Richardson from the two finest
     let ratio = (d[0] - d[1]) / (d[1] - d[2]);
     let f = |p: f64| (h[0].powf(p) - h[1].powf(p)) / (h[1].powf(p) - h[2].powf(p)) - ratio;
-    let order = if ratio > 0.0 && f(0.1) * f(8.0) < 0.0 {
-        let (mut lo, mut hi) = (0.1, 8.0);
+    let order = if ratio > 0.0 && f(0.1) * f(30.0) < 0.0 {
+        let (mut lo, mut hi) = (0.1, 30.0);
         for _ in 0..60 {
             let mid = 0.5 * (lo + hi);
             if f(lo) * f(mid) <= 0.0 { hi = mid } else { lo = mid }
@@ -128,7 +132,10 @@ pub fn cases(quick: bool) -> Result<Vec<Case>> {
         cell.shear_modulus_2d,
         cell.thickness,
         rows.join("; "),
-        order.map_or("none (not monotone)".into(), |p| format!("{p:.2}"))
+        order.map_or("none (not monotone)".into(), |p| format!(
+            "{p:.2}{}",
+            if p > 4.0 { " (far above the scheme's 2: the coarsest mesh is not yet asymptotic)" } else { "" }
+        ))
     );
     let rel = extrapolated / theory - 1.0;
     let theta = points[2].inclination_deg;

@@ -470,10 +470,9 @@ fn main() -> Result<()> {
         .and_then(|i| args.get(i + 1))
         .map(PathBuf::from)
         .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("report"));
-    if let Some(bad) = args
-        .iter()
-        .find(|a| a.starts_with("--") && !["--quick", "--out", "--rejudge", "--remeasure"].contains(&a.as_str()))
-    {
+    if let Some(bad) = args.iter().find(|a| {
+        a.starts_with("--") && !["--quick", "--out", "--rejudge", "--remeasure"].contains(&a.as_str())
+    }) {
         anyhow::bail!("unknown option `{bad}` (expected --quick, --rejudge [--remeasure GROUPS], --out DIR)");
     }
     anyhow::ensure!(!(quick && rejudge_only), "--rejudge re-judges a full report; it takes no --quick");

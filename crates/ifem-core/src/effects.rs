@@ -188,13 +188,18 @@ impl Effects {
                 )
             }
         };
+        let strain = n.capillary.max(if aggregation { n.adhesion_deformation } else { 0.0 });
+        let deformation = elasticity && strain > DEFORMATION_LIMIT;
         let integrator = match scene.time.integrator {
             IntegratorChoice::SemiImplicit => Integrator::SemiImplicit,
             IntegratorChoice::Explicit => Integrator::Explicit,
-            IntegratorChoice::Auto if n.stiffness > 1.0 => Integrator::SemiImplicit,
+            IntegratorChoice::Auto if n.stiffness > 1.0 || deformation => Integrator::SemiImplicit,
             IntegratorChoice::Auto => Integrator::Explicit,
         };
         reasons.push(match (scene.time.integrator, integrator) {
+            (IntegratorChoice::Auto, Integrator::SemiImplicit) if n.stiffness <= 1.0 => {
+                "integrator semi-implicit: the cells deform (the implicit elastic step)".into()
+            }
             (IntegratorChoice::Auto, Integrator::SemiImplicit) => {
                 format!(
                     "integrator semi-implicit: St = {:.2e} > 1, an explicit step would be unstable",
@@ -206,8 +211,6 @@ impl Effects {
             }
             (_, i) => format!("integrator {i:?} (set in the scene)"),
         });
-        let strain = n.capillary.max(if aggregation { n.adhesion_deformation } else { 0.0 });
-        let deformation = elasticity && strain > DEFORMATION_LIMIT;
         if elasticity {
             reasons.push(if deformation {
                 format!(

@@ -13,7 +13,11 @@ use ifem_rkpm::cell::{EvansFung, PhysiologicalCell};
 
 /// A capsule: the physiological shell on a sphere of R0 = 3.91 µm, only the volume constrained.
 fn capsule() -> PhysiologicalCell {
-    PhysiologicalCell { shape: EvansFung::sphere(3.91).unwrap(), area_modulus: 0.0, ..PhysiologicalCell::default() }
+    PhysiologicalCell {
+        shape: EvansFung::sphere(3.91).unwrap(),
+        area_modulus: 0.0,
+        ..PhysiologicalCell::default()
+    }
 }
 
 fn taylor(model: &CellModel, x: &[Point3<f64>]) -> f64 {
