@@ -310,9 +310,14 @@ fn write_report(out: &Path, r: &Report) -> Result<()> {
             )?;
             let sources: Vec<&str> =
                 j["sources"].as_array().map_or(Vec::new(), |a| a.iter().filter_map(|v| v.as_str()).collect());
+            let others = if sources.iter().any(|s| s.contains(REMEASURED)) {
+                "the groups the sources name as measured again were (`--remeasure`), every other case is as measured"
+            } else {
+                "no simulation was re-run, every other case is as measured"
+            };
             writeln!(
                 md,
-                "Re-judged {} (`cargo run --release -p validation -- --rejudge`): the trend verdicts recomputed by the current rule from the measurements of that run and the plots redrawn from them; no simulation was re-run, every other case is as measured. Sources: {}.\n",
+                "Re-judged {} (`cargo run --release -p validation -- --rejudge`): the trend verdicts recomputed by the current rule from the measurements of that run and the plots redrawn from them; {others}. Sources: {}.\n",
                 j["date"].as_str().unwrap_or(""),
                 sources.join("; ")
             )?;
@@ -401,6 +406,9 @@ fn write_report(out: &Path, r: &Report) -> Result<()> {
     Ok(())
 }
 
+/// How a source names a group measured again by `--remeasure`.
+const REMEASURED: &str = "measured again";
+
 /// The groups `--remeasure` accepts, with the start of their cases' names.
 const GROUPS: [(&str, &str); 2] = [("tweezers", "optical tweezers"), ("capsule", "capsule in shear")];
 
@@ -418,7 +426,7 @@ fn rejudge(out: &Path, remeasure: &[&str]) -> Result<()> {
             "capsule" => new.extend(capsule::cases(false)?),
             other => anyhow::bail!("--remeasure: unknown group `{other}` (expected tweezers, capsule)"),
         }
-        s.sources.push(format!("the {g} cases measured by this run"));
+        s.sources.push(format!("the {g} cases {REMEASURED} {} on {}", utc_now(), machine()));
     }
     let (mut cases, mut raw_cases) = (Vec::new(), Vec::new());
     for (c, raw) in s.cases.into_iter().zip(s.raw_cases) {
