@@ -153,7 +153,11 @@ impl CellSet {
             }
         }
         let penalties = match area_volume {
-            Some(p) => vec![Arc::new(p); positions.len()],
+            // shared until a cell's multipliers first change (`Arc::make_mut`)
+            Some(p) => {
+                let shared = Arc::new(p);
+                (0..positions.len()).map(|_| Arc::clone(&shared)).collect()
+            }
             None => Vec::new(),
         };
         Ok(Self { model, material, penalties, positions, elasticity, buoyancy, tethers })
