@@ -42,11 +42,18 @@
 //! one factorization of `B` per step (the tie's pattern follows the particles, so a new symbolic
 //! analysis too) and one solve.
 //!
+//! **Deformable cells** ([`elastic_step`], `time.stiffening_form = "implicit-elastic"`, the
+//! `auto` choice when the effect table finds Ca or De/G_s above 1e-3): no `K̃` at all. `B = A` is
+//! factored once and the step is backward Euler in the particle positions, solved by Newton–GMRES
+//! with one solve of `A` per product; its fixed point is the exact implicit step, so a steady
+//! deformation does not depend on Δt (measured: 0.58 % between 10 and 0.1 ms).
+//!
 //! **Explicit step** (`B = A`, factored once): the stable step `2/λ_max(A⁻¹ K_f)` is measured the
 //! same way; a larger Δt is split into sub-steps, or refused when more than `max_substeps` are needed.
 
 //! **Where each part lives.** [`options`] (what a caller chooses), [`record`] (reports, fields,
 //! counters, the checkpointed state), [`implicit`] (`K̃` and the elements a cell stiffens),
+//! [`elastic_step`] (the implicit elastic step of deformable cells),
 //! [`stability`] (power iteration, α control, explicit sub-steps), [`admission`] (resolution,
 //! wall clearance, the tube's outlet), [`step`] (one step: forces → spread → solve →
 //! interpolate → move); the solid side (forces, tethers, particle motion) is
