@@ -98,26 +98,18 @@ impl CellModel {
     pub fn equivalent_ellipsoid(&self, x: &[Point3<f64>]) -> (Vector3<f64>, Matrix3<f64>) {
         let s = self.surface_positions(x);
         let c = centroid_of(&s);
-        let (mut volume, mut m) = (0.0, Matrix3::zeros());
+        let (mut volume, mut first, mut m) = (0.0, Vector3::zeros(), Matrix3::zeros());
         for t in &self.membrane.surface.triangles {
             let v = [s[t[0]] - c, s[t[1]] - c, s[t[2]] - c];
             let vt = v[0].dot(&v[1].cross(&v[2])) / 6.0;
             let sum = v[0] + v[1] + v[2];
             let outer: Matrix3<f64> = v.iter().map(|a| a * a.transpose()).sum();
             m += (outer + sum * sum.transpose()) * (vt / 20.0);
+            // ∫ x dV = V_t/4 Σ v (the centroid corner at the origin)
+            first += sum * (vt / 4.0);
             volume += vt;
         }
         // about the region's own centre of volume
-        let first: Vector3<f64> = self
-            .membrane
-            .surface
-            .triangles
-            .iter()
-            .map(|t| {
-                let v = [s[t[0]] - c, s[t[1]] - c, s[t[2]] - c];
-                (v[0] + v[1] + v[2]) * (v[0].dot(&v[1].cross(&v[2])) / 24.0)
-            })
-            .sum();
         let centre = first / volume;
         m -= centre * centre.transpose() * volume;
         let eig = m.symmetric_eigen();

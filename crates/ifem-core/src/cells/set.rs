@@ -348,12 +348,6 @@ impl CellSet {
         Ok(out)
     }
 
-    /// Each cell's relative area and volume errors of its constraints, `(A/A0 − 1, V/V0 − 1)`
-    /// (empty without them).
-    pub fn area_volume_errors(&self) -> Result<Vec<(f64, f64)>, CoreError> {
-        self.penalties.iter().zip(&self.positions).map(|(p, x)| Ok(p.errors(x)?)).collect()
-    }
-
     /// Every cell's area and volume multipliers (λ_a pN/µm, λ_v Pa; empty without constraints).
     pub fn multipliers(&self) -> Vec<[f64; 2]> {
         self.penalties.iter().map(|p| [p.lambda_area, p.lambda_volume]).collect()

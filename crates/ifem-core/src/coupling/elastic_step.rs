@@ -36,7 +36,7 @@ use ifem_linalg::krylov::{Fgmres, FnOperator, GmresOptions, Identity};
 
 use super::step::Substep;
 use super::{Coupled, pad};
-use crate::cells::{CellSet, Forces};
+use crate::cells::{CellSet, Forces, move_particles};
 use crate::transfer::Transfer;
 use crate::{CoreError, Divergence};
 
@@ -94,16 +94,11 @@ fn trace() -> bool {
     std::env::var_os("IFEM_CORE_TRACE").is_some()
 }
 
-/// Masters of the fluid mesh (the transfer's columns).
-fn n_masters(flow: &StokesFlow) -> usize {
-    flow.disc.dofs.master.iter().copied().max().map_or(0, |m| m + 1)
-}
-
 /// `M f = W A⁻¹ Wᵀ f`: the particles' velocity under particle forces `f` (homogeneous walls).
 fn mobility(flow: &StokesFlow, t: &Transfer, f: &[[f64; 3]]) -> Result<Vec<[f64; 3]>, CoreError> {
     let loads = pad(flow, t.spread(f)?);
     let u = flow.plain_response(&loads, 1)?;
-    t.interpolate(&u[..n_masters(flow)])
+    t.interpolate(&u[..t.w.cols()])
 }
 
 /// `DΦ_h(xⁿ, v)[w]` (flattened) by a forward difference: the perturbed velocities move the
@@ -126,9 +121,21 @@ fn motion_derivative(
         .zip(w)
         .map(|(a, b)| [a[0] + eps * b[0], a[1] + eps * b[1], a[2] + eps * b[2]])
         .collect();
-    let mut moved = CellSet { positions: start.to_vec(), ..cells.clone() };
-    moved.advance(&v, h);
-    flat(&moved.positions).iter().zip(&eval.end).map(|(a, b)| (a - b) / eps).collect()
+    motion(cells, start, &v, h).0.iter().zip(&eval.end).map(|(a, b)| (a - b) / eps).collect()
+}
+
+/// Φ_h(xⁿ, v) flattened, and each cell's rigid spin: `start` moved with the velocities `v`.
+fn motion(cells: &CellSet, start: &[Vec<Point3<f64>>], v: &[[f64; 3]], h: f64) -> (Vec<f64>, Vec<[f64; 3]>) {
+    let n = cells.model.n_nodes();
+    let mut end = Vec::with_capacity(3 * n * start.len());
+    let mut spins = Vec::with_capacity(start.len());
+    for (c, x) in start.iter().enumerate() {
+        let mut x = x.clone();
+        let w = move_particles(&cells.model, &mut x, &v[c * n..(c + 1) * n], h);
+        spins.push([w.x, w.y, w.z]);
+        end.extend(x.iter().flat_map(|p| [p.x, p.y, p.z]));
+    }
+    (end, spins)
 }
 
 fn flat(x: &[Vec<Point3<f64>>]) -> Vec<f64> {
@@ -146,10 +153,10 @@ impl Coupled<'_> {
     pub(super) fn elastic_substep(&mut self, h: f64) -> Result<Substep, CoreError> {
         let t = self.transfer()?;
         let tol = self.options.newton_tol * self.im.cells.model.membrane.params.shape.radius;
-        let free = self.im.free_velocity.clone().ok_or_else(|| {
+        let free = self.im.free_velocity.as_deref().ok_or_else(|| {
             CoreError::invalid("time.stiffening_form", "the implicit elastic step has no cell-free flow")
         })?;
-        let v0 = t.interpolate(&free[..n_masters(self.flow)])?;
+        let v0 = t.interpolate(&free[..t.w.cols()])?;
         let start = self.im.cells.positions.clone();
         let mut stats = ElasticStats::default();
         // predictor: the last step's particle velocities (the cell-free flow at the first step)
@@ -240,9 +247,7 @@ impl Coupled<'_> {
             }
         }
         let cells = &self.im.cells;
-        let mut end = CellSet { positions: start.to_vec(), ..cells.clone() };
-        let spins = end.advance(&velocity, h);
-        let end = flat(&end.positions);
+        let (end, spins) = motion(cells, start, &velocity, h);
         let residual: Vec<f64> = flat(&cells.positions).iter().zip(&end).map(|(y, p)| y - p).collect();
         if residual.iter().any(|r| !r.is_finite()) {
             return Err(CoreError::Diverged {
