@@ -21,6 +21,12 @@
 //! the transfer, the forces, the bodies' implicit step (Newton on their loads), the constrained
 //! FGMRES solve (one Stokes solve per iteration, warm-started), the field of the markers' forces
 //! and the rigid motion — and, when the kept block went stale, its rebuild.
+//!
+//! `coupled/implicit-elastic/<mesh>` (`IFEM_BENCH_COUPLED_FORMS=implicit-elastic`, issue 15):
+//! one physiological red cell of `physiological-cell-10.toml` (1000 particles, 10 1/s, dt = 1 ms,
+//! the deformation on, so `auto` holds it with the implicit elastic step). A timed step is the
+//! transfer, Newton's residuals and tangents, the GMRES products (one Stokes solve of the operator
+//! factored at set-up each) and the field of the step's end.
 
 use std::hint::black_box;
 use std::time::Duration;
@@ -32,6 +38,7 @@ use ifem_core::scene::Scene;
 use ifem_fluid::SolverOptions;
 
 const TIE_SCENE: &str = include_str!("../../apps/shear-app/scenes/rouleau-tie.toml");
+const PHYSIOLOGICAL_SCENE: &str = include_str!("../../apps/shear-app/scenes/physiological-cell-10.toml");
 
 /// Steps taken before timing (step 0 carries the stability measurement).
 const WARM_UP_STEPS: usize = 3;
@@ -57,24 +64,25 @@ fn coupled_step(c: &mut Criterion) {
     let forms = std::env::var("IFEM_BENCH_COUPLED_FORMS").unwrap_or_else(|_| "tie,rigid-cells".into());
     for form in forms.split(',').map(str::trim).filter(|f| !f.is_empty()) {
         match form {
-            "tie" => bench_form(c, "coupled/step", None),
+            "tie" => bench_form(c, "coupled/step", TIE_SCENE, None),
+            "implicit-elastic" => bench_form(c, "coupled/implicit-elastic", PHYSIOLOGICAL_SCENE, None),
             "rigid-cells" => {
                 let dt = std::env::var("IFEM_BENCH_RIGID_DT")
                     .map_or(0.12, |v| v.parse().expect("IFEM_BENCH_RIGID_DT: s"));
-                bench_form(c, "coupled/rigid-cells", Some(dt))
+                bench_form(c, "coupled/rigid-cells", TIE_SCENE, Some(dt))
             }
-            other => panic!("IFEM_BENCH_COUPLED_FORMS: tie or rigid-cells, got {other}"),
+            other => panic!("IFEM_BENCH_COUPLED_FORMS: tie, rigid-cells or implicit-elastic, got {other}"),
         }
     }
 }
 
-/// One group: the tie (`None`) or rigid cells at step `dt` (s).
-fn bench_form(c: &mut Criterion, group_name: &str, rigid: Option<f64>) {
+/// One group: the scene `text` as it holds its cells (`None`), or with rigid cells at step `dt` (s).
+fn bench_form(c: &mut Criterion, group_name: &str, text: &str, rigid: Option<f64>) {
     let mut group = c.benchmark_group(group_name);
     group.sample_size(10).measurement_time(Duration::from_secs(30)).sampling_mode(SamplingMode::Flat);
     for elements in meshes() {
-        let mut scene = Scene::from_toml(TIE_SCENE).expect("default scene");
-        scene.domain_mut().expect("the default scene is a sheared box").elements = elements;
+        let mut scene = Scene::from_toml(text).expect("shipped scene");
+        scene.domain_mut().expect("the scene is a sheared box").elements = elements;
         scene.time.stability_check_every = 1_000_000_000;
         if let Some(dt) = rigid {
             scene.time.stiffening_form = StiffeningForm::RigidCells;
