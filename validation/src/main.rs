@@ -11,14 +11,16 @@
 //!
 //! `-- --rejudge [--out DIR]` re-judges the full report stored in DIR without running anything:
 //! the trend verdicts recomputed by the current code from the stored measurements, the plots
-//! redrawn, every other case copied as measured ([`stored`]). `--remeasure tweezers,capsule`
+//! redrawn, every other case copied as measured ([`stored`]). `--remeasure tweezers,capsule,modes`
 //! with it measures those groups again at full size (the physiological cell in optical
-//! tweezers; the capsule in shear, [`capsule`]) and puts them in place of the stored ones, so a
+//! tweezers; the capsule in shear, [`capsule`]; the red cell's tumbling and tank-treading,
+//! [`rbc_modes`]) and puts them in place of the stored ones, so a
 //! report whose sweeps are not at hand can take new cases.
 
 mod accuracy;
 mod capsule;
 mod cells;
+mod rbc_modes;
 mod stored;
 mod table2;
 mod trends;
@@ -410,7 +412,8 @@ fn write_report(out: &Path, r: &Report) -> Result<()> {
 const REMEASURED: &str = "measured again";
 
 /// The groups `--remeasure` accepts, with the start of their cases' names.
-const GROUPS: [(&str, &str); 2] = [("tweezers", "optical tweezers"), ("capsule", "capsule in shear")];
+const GROUPS: [(&str, &str); 3] =
+    [("tweezers", "optical tweezers"), ("capsule", "capsule in shear"), ("modes", "red cell in shear")];
 
 /// Re-judges the full report stored in `out` ([`stored`]), the groups in `remeasure` measured
 /// again.
@@ -424,7 +427,10 @@ fn rejudge(out: &Path, remeasure: &[&str]) -> Result<()> {
         match *g {
             "tweezers" => new.extend(tweezers::cases(false)?),
             "capsule" => new.extend(capsule::cases(false)?),
-            other => anyhow::bail!("--remeasure: unknown group `{other}` (expected tweezers, capsule)"),
+            "modes" => new.extend(rbc_modes::cases(false, out)?),
+            other => {
+                anyhow::bail!("--remeasure: unknown group `{other}` (expected tweezers, capsule, modes)")
+            }
         }
         s.sources.push(format!("the {g} cases {REMEASURED} {} on {}", utc_now(), machine()));
     }
@@ -504,6 +510,7 @@ fn main() -> Result<()> {
     cells::einstein_plot(&einstein, &out.join("einstein.png"))?;
     cases.extend(tweezers::cases(quick)?);
     cases.extend(capsule::cases(quick)?);
+    cases.extend(rbc_modes::cases(quick, &out)?);
     let (mut acc, mut data) = (None, None);
     if !quick {
         // the accuracy tables first: the trend cases are judged against the time-step table

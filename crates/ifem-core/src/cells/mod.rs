@@ -11,8 +11,9 @@ mod material;
 mod model;
 mod placement;
 mod set;
+mod stiffness_matrix;
 
 pub use material::CellMaterial;
 pub use model::CellModel;
 pub use placement::{Placement, check_cells_fit};
-pub use set::{CellSet, CellSpec, Forces, RigidLoads, Tether, move_particles};
+pub use set::{CellSet, CellSpec, Forces, RigidLoads, SolidStiffness, Tether, move_particles};

@@ -99,9 +99,17 @@ pub struct RigidLoads {
 /// Sᵀ J_agg S` (force increment `−K s` for a particle displacement `s`; `K_AV` the area and
 /// volume constraints' Hessian, a sparse part and two rank-one terms per cell).
 pub struct SolidStiffness {
-    tangents: Vec<BlockSparse>,
-    penalties: Vec<(BlockSparse, [RankOne; 2])>,
-    aggregation: Option<ForceJacobian>,
+    pub(super) tangents: Vec<BlockSparse>,
+    pub(super) penalties: Vec<(BlockSparse, [RankOne; 2])>,
+    pub(super) aggregation: Option<ForceJacobian>,
+}
+
+impl SolidStiffness {
+    /// Each cell's constraints' rank-one parts `(coefficient, u)` (the Hessian's `c u uᵀ`), with
+    /// the cell's index.
+    pub fn rank_one(&self) -> impl Iterator<Item = (usize, &RankOne)> {
+        self.penalties.iter().enumerate().flat_map(|(c, (_, r))| r.iter().map(move |r| (c, r)))
+    }
 }
 
 impl CellSpec {

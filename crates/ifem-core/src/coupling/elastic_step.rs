@@ -32,11 +32,12 @@ use std::time::Instant;
 use nalgebra::Point3;
 
 use ifem_fluid::StokesFlow;
-use ifem_linalg::krylov::{Fgmres, FnOperator, GmresOptions, Identity};
+use ifem_linalg::krylov::{Fgmres, FnOperator, GmresOptions};
 
+use super::elastic_precond::ElasticPreconditioner;
 use super::step::Substep;
 use super::{Coupled, pad};
-use crate::cells::{CellSet, Forces, move_particles};
+use crate::cells::{CellSet, Forces, SolidStiffness, move_particles};
 use crate::transfer::Transfer;
 use crate::{CoreError, Divergence};
 
@@ -53,6 +54,11 @@ const KRYLOV_TOL: f64 = 1e-3;
 /// Most GMRES iterations (Stokes solves) of one Newton iteration.
 const MAX_KRYLOV: usize = 400;
 
+/// Most halvings of a step whose Newton iteration fails: the step is then taken as up to
+/// 2^MAX_SPLITS sub-steps (a membrane snapping into an adhesive well moves on a time scale
+/// µ/(2βD_e) ~ 10 µs, far below a millisecond step; afterwards the step grows back).
+const MAX_SPLITS: u32 = 10;
+
 /// What an implicit elastic step did.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct ElasticStats {
@@ -64,6 +70,21 @@ pub struct ElasticStats {
     pub stokes_solves: usize,
     /// Final max |R| (µm).
     pub residual: f64,
+    /// Sub-steps the step was taken in (1 unless Newton failed on the whole step).
+    pub substeps: usize,
+}
+
+impl ElasticStats {
+    /// The counts of two consecutive parts of one step; the residual of the later.
+    fn then(self, later: Self) -> Self {
+        Self {
+            newton: self.newton + later.newton,
+            krylov: self.krylov + later.krylov,
+            stokes_solves: self.stokes_solves + later.stokes_solves,
+            residual: later.residual,
+            substeps: self.substeps + later.substeps,
+        }
+    }
 }
 
 /// One evaluation of the residual at trial end positions.
@@ -149,8 +170,41 @@ fn set_flat(cells: &mut CellSet, y: &[f64]) {
 }
 
 impl Coupled<'_> {
-    /// One implicit elastic step of length `h` (module docs).
-    pub(super) fn elastic_substep(&mut self, h: f64) -> Result<Substep, CoreError> {
+    /// One implicit elastic step of length `h`, halved (recursively, at most [`MAX_SPLITS`]
+    /// times) where Newton does not converge on it: backward Euler's fixed point exists for any
+    /// step, but Newton from the predictor need not reach it when an attraction's negative
+    /// stiffness outweighs the mobility's damping (`h |M K_attr| ≫ 1`).
+    pub(super) fn elastic_step(&mut self, h: f64) -> Result<Substep, CoreError> {
+        let (sub, stats) = self.elastic_split(h, 0)?;
+        self.im.last_elastic = Some(stats);
+        Ok(sub)
+    }
+
+    fn elastic_split(&mut self, h: f64, depth: u32) -> Result<(Substep, ElasticStats), CoreError> {
+        let saved =
+            (self.im.cells.positions.clone(), self.im.cells.multipliers(), self.im.last_velocity.clone());
+        match self.elastic_substep(h) {
+            Err(CoreError::Diverged { cause: Divergence::Unconverged { .. }, .. }) if depth < MAX_SPLITS => {
+                if trace() {
+                    eprintln!("implicit elastic: Newton failed at h = {h:e} s: two steps of h/2");
+                }
+                let (positions, multipliers, velocity) = saved;
+                self.im.cells.positions = positions;
+                self.im.cells.set_multipliers(&multipliers)?;
+                self.im.last_velocity = velocity;
+                let (_, first) = self.elastic_split(0.5 * h, depth + 1)?;
+                self.time += 0.5 * h;
+                let second = self.elastic_split(0.5 * h, depth + 1);
+                self.time -= 0.5 * h;
+                let (sub, second) = second?;
+                Ok((sub, first.then(second)))
+            }
+            r => r,
+        }
+    }
+
+    /// One implicit elastic step of length `h` (module docs), without splitting.
+    fn elastic_substep(&mut self, h: f64) -> Result<(Substep, ElasticStats), CoreError> {
         let t = self.transfer()?;
         let tol = self.options.newton_tol * self.im.cells.model.membrane.params.shape.radius;
         let free = self.im.free_velocity.as_deref().ok_or_else(|| {
@@ -158,15 +212,30 @@ impl Coupled<'_> {
         })?;
         let v0 = t.interpolate(&free[..t.w.cols()])?;
         let start = self.im.cells.positions.clone();
-        let mut stats = ElasticStats::default();
-        // predictor: the last step's particle velocities (the cell-free flow at the first step)
-        let guess =
-            self.im.last_velocity.take().filter(|v| v.len() == v0.len()).unwrap_or_else(|| v0.clone());
-        self.im.cells.advance(&guess, h);
-        let mut eval = match self.evaluate(&t, &start, &v0, h, &mut stats) {
-            Ok(e) => e,
-            Err(_) => {
-                // a predictor that tears a cell: start from xⁿ instead
+        let mut stats = ElasticStats { substeps: 1, ..ElasticStats::default() };
+        // predictor: the last step's particle velocities; where they would move the particles
+        // farther off than the cell-free flow moves them in the step (after a snap into an
+        // adhesive well), or tear a cell, the cell-free motion
+        let last = self.im.last_velocity.take().filter(|v| v.len() == v0.len());
+        let mut eval = match last {
+            Some(guess) => {
+                self.im.cells.advance(&guess, h);
+                let scale = h * v0.iter().flatten().fold(0.0f64, |m, a| m.max(a.abs()));
+                match self.evaluate(&t, &start, &v0, h, &mut stats) {
+                    Ok(e) if e.max_norm() <= scale => Some(e),
+                    _ => None,
+                }
+            }
+            None => None,
+        };
+        if eval.is_none() {
+            self.im.cells.positions = start.clone();
+            self.im.cells.advance(&v0, h);
+            eval = self.evaluate(&t, &start, &v0, h, &mut stats).ok();
+        }
+        let mut eval = match eval {
+            Some(e) => e,
+            None => {
                 self.im.cells.positions = start.clone();
                 self.evaluate(&t, &start, &v0, h, &mut stats)?
             }
@@ -222,8 +291,7 @@ impl Coupled<'_> {
         }
         self.im.cells.update_multipliers()?;
         self.im.last_velocity = Some(eval.velocity.clone());
-        self.im.last_elastic = Some(stats);
-        Ok(Substep::new((viscosity, flow_rate), field, eval.velocity, eval.forces, eval.spins))
+        Ok((Substep::new((viscosity, flow_rate), field, eval.velocity, eval.forces, eval.spins), stats))
     }
 
     /// The residual at the cells' present (trial) positions: forces there, their velocity with
@@ -273,11 +341,12 @@ impl Coupled<'_> {
         stats: &mut ElasticStats,
     ) -> Result<Vec<f64>, CoreError> {
         let t0 = Instant::now();
-        let cells = &self.im.cells;
-        let k = cells.stiffness(self.im.aggregation.as_ref())?;
+        let k = self.im.cells.stiffness(self.im.aggregation.as_ref())?;
         self.breakdown.solid += t0.elapsed().as_secs_f64();
         let t1 = Instant::now();
-        let flow = &*self.flow;
+        self.refresh_preconditioner(t, &k, h);
+        let (cells, flow) = (&self.im.cells, &*self.flow);
+        let pre = self.im.elastic_precond.as_ref();
         let n = eval.residual.len();
         let failure = RefCell::new(None);
         let products = Cell::new(0usize);
@@ -298,14 +367,26 @@ impl Coupled<'_> {
                 }
             }
         });
+        let precondition = |r: &[f64], z: &mut [f64]| match pre.map(|p| p.apply(flow, r)) {
+            Some(Ok(v)) => z.copy_from_slice(&v),
+            Some(Err(e)) => {
+                failure.borrow_mut().get_or_insert(e);
+                z.copy_from_slice(r);
+            }
+            None => z.copy_from_slice(r),
+        };
         let b: Vec<f64> = eval.residual.iter().map(|r| -r).collect();
         let mut delta = vec![0.0; n];
         let opts =
             GmresOptions { restart: 60, max_iter: MAX_KRYLOV, rel_tol: KRYLOV_TOL, abs_tol: 0.1 * tol };
-        let result = Fgmres::new().solve(&op, &Identity, &b, &mut delta, &opts);
+        let result = Fgmres::new().solve(&op, &precondition, &b, &mut delta, &opts);
+        let seconds = t1.elapsed().as_secs_f64();
         stats.krylov += products.get();
         stats.stokes_solves += products.get();
-        self.breakdown.fluid += t1.elapsed().as_secs_f64();
+        self.breakdown.fluid += seconds;
+        if let Some(p) = self.im.elastic_precond.as_mut() {
+            p.record(products.get());
+        }
         if let Some(e) = failure.into_inner() {
             return Err(e);
         }
@@ -314,6 +395,35 @@ impl Coupled<'_> {
             // a direction short of the tolerance is still a descent direction: the line search decides
             Err(ifem_linalg::LinalgError::NotConverged { .. }) => Ok(delta),
             Err(e) => Err(ifem_fluid::FluidError::from(e).into()),
+        }
+    }
+
+    /// Builds the Newton systems' preconditioner at transfer `t`, stiffness `k` and step `h`
+    /// where there is none or it is no longer worth its cost ([`ElasticPreconditioner`]);
+    /// with the iterative fluid solver (no factor to stiffen) or where the stiffened operator
+    /// cannot be factored, GMRES runs without one.
+    fn refresh_preconditioner(&mut self, t: &Transfer, k: &SolidStiffness, h: f64) {
+        let direct = matches!(self.flow.linear_solver(), ifem_fluid::solver::LinearSolver::Direct(_));
+        if !self.options.elastic_preconditioner
+            || !direct
+            || self.im.elastic_precond.as_ref().is_some_and(|p| p.usable(h))
+        {
+            return;
+        }
+        let t0 = Instant::now();
+        self.im.elastic_precond = match ElasticPreconditioner::build(self.flow, &self.im.cells, t, k, h) {
+            Ok(p) => Some(p),
+            Err(e) => {
+                if trace() {
+                    eprintln!("implicit elastic: no preconditioner ({e})");
+                }
+                None
+            }
+        };
+        self.counters.preconditioner_builds += 1;
+        self.breakdown.fluid += t0.elapsed().as_secs_f64();
+        if trace() {
+            eprintln!("implicit elastic: preconditioner built in {:.2} s", t0.elapsed().as_secs_f64());
         }
     }
 

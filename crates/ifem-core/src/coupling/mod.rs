@@ -73,6 +73,7 @@ pub use elastic_step::ElasticStats;
 pub mod admission;
 pub mod body_step;
 pub mod constraint;
+mod elastic_precond;
 pub mod elastic_step;
 pub mod implicit;
 pub mod options;
@@ -140,6 +141,8 @@ struct Immersed {
     free_velocity: Option<Vec<[f64; 3]>>,
     last_velocity: Option<Vec<[f64; 3]>>,
     last_elastic: Option<ElasticStats>,
+    /// Its Newton systems' preconditioner (not checkpointed: a resumed run builds a new one).
+    elastic_precond: Option<elastic_precond::ElasticPreconditioner>,
 }
 
 /// A simulation with cells, split into the parts a coupled step works on.
@@ -266,6 +269,7 @@ impl Simulation {
             free_velocity,
             last_velocity: None,
             last_elastic: None,
+            elastic_precond: None,
         });
         Ok(sim)
     }

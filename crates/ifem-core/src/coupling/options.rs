@@ -81,6 +81,9 @@ pub struct StepOptions {
     /// Implicit elastic step: Newton's absolute tolerance on the particle positions, relative to
     /// the cell radius (`max |R| ≤ tol · R0`). Default 1e-6.
     pub newton_tol: f64,
+    /// Implicit elastic step: precondition Newton's systems (the `elastic_precond` module).
+    /// Default true; ignored with the iterative fluid solver.
+    pub elastic_preconditioner: bool,
 }
 
 /// Element rings around a cell's markers of the local problem its per-shape mobility block is
@@ -107,6 +110,7 @@ impl Default for StepOptions {
             constraint_tol: 1e-7,
             local_mobility_rings: Some(DEFAULT_LOCAL_RINGS),
             newton_tol: 1e-6,
+            elastic_preconditioner: true,
         }
     }
 }

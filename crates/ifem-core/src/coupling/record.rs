@@ -26,9 +26,14 @@ pub struct Counters {
     /// Newton iterations of the implicit elastic step.
     #[serde(default)]
     pub newton_iterations: usize,
-    /// GMRES iterations of the implicit elastic step (one Stokes solve each).
+    /// GMRES iterations of the implicit elastic step (one Stokes solve each, and one solve
+    /// of the preconditioner's stiffened operator when it has one).
     #[serde(default)]
     pub krylov_iterations: usize,
+    /// Factorizations of the implicit elastic step's preconditioner (the plain operator plus
+    /// the cells' stiffness; not counted in `factorizations`).
+    #[serde(default)]
+    pub preconditioner_builds: usize,
 }
 
 /// Wall-clock seconds spent per part of the step (accumulated).
@@ -67,7 +72,8 @@ fieldwise_sub!(Counters {
     stability_checks,
     constraint_iterations,
     newton_iterations,
-    krylov_iterations
+    krylov_iterations,
+    preconditioner_builds
 });
 fieldwise_sub!(Breakdown { fluid, transfer, solid, aggregation, stability });
 

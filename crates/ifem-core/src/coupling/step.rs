@@ -74,6 +74,8 @@ impl Simulation {
         }
         let Substep { viscosity, flow_rate, adhesion, elastic, spins, fields } =
             last.expect("at least one sub-step");
+        // the implicit elastic step splits itself where Newton fails
+        let substeps = self.last_elastic().map_or(substeps, |e| e.substeps);
         self.time += self.options.dt;
         self.steps += 1;
         let report = self.report(viscosity, flow_rate, adhesion, elastic, spins, substeps);
@@ -205,7 +207,7 @@ impl Coupled<'_> {
             return result;
         }
         if self.im.implicit == Implicit::ImplicitElastic {
-            return self.elastic_substep(h);
+            return self.elastic_step(h);
         }
         let t = self.transfer()?;
         let forces = self.forces()?;

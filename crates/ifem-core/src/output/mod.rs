@@ -3,6 +3,7 @@
 //! leaves a partial file looking complete.
 
 pub mod fields;
+pub mod picture;
 pub mod plot;
 pub mod vtk;
 

@@ -138,6 +138,10 @@ pub enum Style {
     Dashed,
     /// Markers only (larger): a reference point.
     Markers,
+    /// Small dots only: a cloud of points.
+    Dots,
+    /// Thin line segments between points `2k` and `2k + 1` (a wireframe).
+    Segments,
 }
 
 /// One series of a [`figure`].
@@ -350,9 +354,17 @@ pub fn figure(path: &Path, fig: &Figure) -> Result<(), CoreError> {
                         .draw_series(DashedLineSeries::new(pts, 10, 6, color.stroke_width(2)))
                         .map_err(|e| draw(e.to_string()))?;
                 }
-                Style::Markers => {
+                Style::Segments => {
+                    let segments = s
+                        .points
+                        .chunks_exact(2)
+                        .map(|p| PathElement::new(vec![p[0], p[1]], color.stroke_width(1)));
+                    chart.draw_series(segments).map_err(|e| draw(e.to_string()))?;
+                }
+                Style::Markers | Style::Dots => {
+                    let r = if s.style == Style::Dots { 1 } else { 6 };
                     chart
-                        .draw_series(s.points.iter().map(|&p| Circle::new(p, 6, color.filled())))
+                        .draw_series(s.points.iter().map(|&p| Circle::new(p, r, color.filled())))
                         .map_err(|e| draw(e.to_string()))?;
                 }
             }
@@ -401,6 +413,10 @@ fn footer_lines<DB: DrawingBackend>(
                 }
             }
             Style::Markers => area.draw(&Circle::new((42, mid), 6, color.filled()))?,
+            Style::Dots => area.draw(&Circle::new((42, mid), 3, color.filled()))?,
+            Style::Segments => {
+                area.draw(&PathElement::new(vec![(24, mid), (60, mid)], color.stroke_width(1)))?
+            }
         }
         if !s.y_err.is_empty() {
             area.draw(&PathElement::new(vec![(42, mid - 7), (42, mid + 7)], color.stroke_width(1)))?;

@@ -259,6 +259,9 @@ impl Run {
         if out.fields_every > 0 && (steps % out.fields_every == 0 || finished) {
             self.write_fields(&format!("{steps:06}"), true)?;
         }
+        if out.pictures_every > 0 && (steps % out.pictures_every == 0 || finished) {
+            self.write_picture(steps)?;
+        }
         if steps % out.checkpoint_every == 0 || finished {
             self.write_checkpoint()?;
         }
@@ -343,6 +346,15 @@ impl Run {
             }
         }
         if indexed { self.write_collections() } else { Ok(()) }
+    }
+
+    /// Writes `pictures/cells_<step>.png`.
+    fn write_picture(&self, steps: usize) -> Result<(), CoreError> {
+        let Some(dir) = &self.out_dir else { return Ok(()) };
+        let pictures = dir.join("pictures");
+        std::fs::create_dir_all(&pictures).map_err(|e| io(&pictures, e))?;
+        let path = pictures.join(format!("cells_{steps:06}.png"));
+        crate::output::picture::cells_picture(&path, &self.sim, &self.scene.title)
     }
 
     fn write_collections(&self) -> Result<(), CoreError> {

@@ -312,6 +312,7 @@ impl Scene {
             form: self.time.stiffening_form,
             marker_spacing: self.time.marker_spacing,
             local_mobility_rings: Some(self.time.local_mobility_rings),
+            elastic_preconditioner: self.time.elastic_preconditioner,
             ..Default::default()
         }
     }

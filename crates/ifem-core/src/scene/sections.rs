@@ -77,6 +77,11 @@ pub struct Time {
     /// the cost; the answer only where cells aggregate, at the order of the loads'
     /// linearization (µ_eff 8e-5 relative on the default rouleau with per-shape blocks).
     pub local_mobility_rings: usize,
+    /// Implicit elastic step: precondition its Newton systems with the plain operator stiffened
+    /// by the cells' stiffness (a second factorization, rebuilt when stale; about 3× fewer GMRES
+    /// iterations and 3.5× the memory on a 2,295-node mesh). Default true; ignored with the
+    /// iterative fluid solver.
+    pub elastic_preconditioner: bool,
 }
 
 impl Default for Time {
@@ -95,6 +100,7 @@ impl Default for Time {
             stiffening_form: StiffeningForm::Auto,
             marker_spacing: crate::coupling::options::DEFAULT_MARKER_SPACING,
             local_mobility_rings: crate::coupling::options::DEFAULT_LOCAL_RINGS,
+            elastic_preconditioner: true,
         }
     }
 }
@@ -154,11 +160,14 @@ pub struct Output {
     pub fields_every: usize,
     /// Checkpoint (`checkpoint.msgpack`) every this many steps and at the end. Default 10.
     pub checkpoint_every: usize,
+    /// Pictures of the cells in the shear plane (`pictures/cells_<step>.png`, about 60 kB
+    /// each) every this many steps and at the end; 0 = none. Default 0.
+    pub pictures_every: usize,
 }
 
 impl Default for Output {
     fn default() -> Self {
-        Self { dir: "out/shear".into(), every: 1, fields_every: 10, checkpoint_every: 10 }
+        Self { dir: "out/shear".into(), every: 1, fields_every: 10, checkpoint_every: 10, pictures_every: 0 }
     }
 }
 

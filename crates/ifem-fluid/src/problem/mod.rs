@@ -4,10 +4,12 @@
 
 mod local;
 mod navier_stokes;
+mod stiffened;
 mod stokes;
 
 pub use local::LocalStokes;
 pub use navier_stokes::{NavierStokesFlow, NewtonOptions, NewtonReport};
+pub use stiffened::StiffenedFactor;
 pub use stokes::StokesFlow;
 
 use crate::FluidError;
@@ -118,6 +120,22 @@ impl Discretization {
             }
         }
         Ok((bf, bx))
+    }
+
+    /// Nodal velocities of a response with homogeneous boundary values: the free unknowns'
+    /// velocity components, zero where prescribed.
+    pub(crate) fn homogeneous_velocities(&self, free: &[f64]) -> Vec<[f64; 3]> {
+        (0..self.mesh.n_nodes())
+            .map(|node| {
+                let mut v = [0.0; 3];
+                for (c, vc) in v.iter_mut().enumerate() {
+                    if let Dof::Free(i) = self.dofs.dof(node, c) {
+                        *vc = free[i];
+                    }
+                }
+                v
+            })
+            .collect()
     }
 
     /// Nodal velocity and pressure from the free unknowns.

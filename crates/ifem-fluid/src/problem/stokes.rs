@@ -291,18 +291,7 @@ impl StokesFlow {
         if b.iter().any(|v| !v.is_finite()) {
             return Err(FluidError::NonFinite { what: "plain response" });
         }
-        let dofs = &self.disc.dofs;
-        let mut out = vec![[0.0; 3]; nodes * nrhs];
-        for (k, x) in b.chunks(n).enumerate() {
-            for node in 0..nodes {
-                for c in 0..3 {
-                    if let Dof::Free(i) = dofs.dof(node, c) {
-                        out[k * nodes + node][c] = x[i];
-                    }
-                }
-            }
-        }
-        Ok(out)
+        Ok(b.chunks(n).flat_map(|x| self.disc.homogeneous_velocities(x)).collect())
     }
 
     /// The solved operator `K_ff`.
