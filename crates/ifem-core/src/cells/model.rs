@@ -78,6 +78,32 @@ impl CellModel {
             .sum()
     }
 
+    /// The outer-surface vertices of the cell at `x` that lie inside the closed outer surface of
+    /// the cell at `y` (the winding number of that surface about the vertex above ½: the solid
+    /// angles of its triangles, Van Oosterom & Strackee 1983, sum to 4π inside and 0 outside).
+    /// Zero for cells that do not interpenetrate, whatever their shapes.
+    pub fn vertices_inside(&self, x: &[Point3<f64>], y: &[Point3<f64>]) -> usize {
+        let (sx, sy) = (self.surface_positions(x), self.surface_positions(y));
+        let (lo, hi) = sy.iter().fold((sy[0], sy[0]), |(lo, hi), p| (lo.inf(p), hi.sup(p)));
+        let triangles = &self.membrane.surface.triangles;
+        sx.iter()
+            .filter(|p| (0..3).all(|d| p[d] >= lo[d] && p[d] <= hi[d]))
+            .filter(|p| {
+                let omega: f64 = triangles
+                    .iter()
+                    .map(|t| {
+                        let [a, b, c] = t.map(|i| sy[i] - **p);
+                        let (la, lb, lc) = (a.norm(), b.norm(), c.norm());
+                        let num = a.dot(&b.cross(&c));
+                        let den = la * lb * lc + a.dot(&b) * lc + b.dot(&c) * la + c.dot(&a) * lb;
+                        2.0 * num.atan2(den)
+                    })
+                    .sum();
+                omega.abs() > 2.0 * std::f64::consts::PI
+            })
+            .count()
+    }
+
     /// Area of the outer surface (µm²) at particle positions `x`.
     pub fn surface_area(&self, x: &[Point3<f64>]) -> f64 {
         let s = self.surface_positions(x);

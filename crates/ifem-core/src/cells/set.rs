@@ -376,6 +376,16 @@ impl CellSet {
         Ok(())
     }
 
+    /// The largest relative area or volume error |A/A0 − 1|, |V/V0 − 1| of any constrained cell.
+    pub fn constraint_error(&self) -> Result<f64, CoreError> {
+        let mut m = 0.0f64;
+        for (p, x) in self.penalties.iter().zip(&self.positions) {
+            let (a, v) = p.errors(x)?;
+            m = m.max(a.abs()).max(v.abs());
+        }
+        Ok(m)
+    }
+
     /// The augmented-Lagrangian update of every cell's multipliers at the present positions
     /// (after a converged step): λ ← the tension and pressure there.
     pub fn update_multipliers(&mut self) -> Result<(), CoreError> {

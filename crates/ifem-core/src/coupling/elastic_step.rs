@@ -54,6 +54,13 @@ const KRYLOV_TOL: f64 = 1e-3;
 /// Most GMRES iterations (Stokes solves) of one Newton iteration.
 const MAX_KRYLOV: usize = 400;
 
+/// Largest relative area or volume error a step may end with before its multipliers are
+/// updated within the step (the bounds asked are 1 % and 0.5 %).
+const CONSTRAINT_TOL: f64 = 1e-3;
+
+/// Most multiplier updates within one step.
+const MAX_UPDATES: usize = 10;
+
 /// Most halvings of a step whose Newton iteration fails: the step is then taken as up to
 /// 2^MAX_SPLITS sub-steps (a membrane snapping into an adhesive well moves on a time scale
 /// µ/(2βD_e) ~ 10 µs, far below a millisecond step; afterwards the step grows back).
@@ -240,35 +247,49 @@ impl Coupled<'_> {
                 self.evaluate(&t, &start, &v0, h, &mut stats)?
             }
         };
-        while eval.max_norm() > tol {
-            if stats.newton == MAX_NEWTON {
-                return Err(self.unconverged(stats, eval.max_norm(), tol, h));
-            }
-            stats.newton += 1;
-            let krylov = stats.krylov;
-            let delta = self.newton_direction(&t, (&start, &eval), h, tol, &mut stats)?;
-            let y = flat(&self.im.cells.positions);
-            let mut s = 1.0;
-            eval = loop {
-                let trial: Vec<f64> = y.iter().zip(&delta).map(|(a, d)| a + s * d).collect();
-                set_flat(&mut self.im.cells, &trial);
-                match self.evaluate(&t, &start, &v0, h, &mut stats) {
-                    Ok(e) if e.norm() < eval.norm() || e.max_norm() <= tol => break e,
-                    _ if s < 0.5f64.powi(MAX_HALVINGS as i32) => {
-                        set_flat(&mut self.im.cells, &y);
-                        return Err(self.unconverged(stats, eval.max_norm(), tol, h));
-                    }
-                    _ => s *= 0.5,
+        let mut newton_here = 0;
+        let mut updates = 0;
+        loop {
+            while eval.max_norm() > tol {
+                if newton_here == MAX_NEWTON {
+                    return Err(self.unconverged(stats, eval.max_norm(), tol, h));
                 }
-            };
-            if trace() {
-                eprintln!(
-                    "implicit elastic: Newton {}: max |R| {:.3e} µm, GMRES {}, step {s}",
-                    stats.newton,
-                    eval.max_norm(),
-                    stats.krylov - krylov
-                );
+                stats.newton += 1;
+                newton_here += 1;
+                let krylov = stats.krylov;
+                let delta = self.newton_direction(&t, (&start, &eval), h, tol, &mut stats)?;
+                let y = flat(&self.im.cells.positions);
+                let mut s = 1.0;
+                eval = loop {
+                    let trial: Vec<f64> = y.iter().zip(&delta).map(|(a, d)| a + s * d).collect();
+                    set_flat(&mut self.im.cells, &trial);
+                    match self.evaluate(&t, &start, &v0, h, &mut stats) {
+                        Ok(e) if e.norm() < eval.norm() || e.max_norm() <= tol => break e,
+                        _ if s < 0.5f64.powi(MAX_HALVINGS as i32) => {
+                            set_flat(&mut self.im.cells, &y);
+                            return Err(self.unconverged(stats, eval.max_norm(), tol, h));
+                        }
+                        _ => s *= 0.5,
+                    }
+                };
+                if trace() {
+                    eprintln!(
+                        "implicit elastic: Newton {}: max |R| {:.3e} µm, GMRES {}, step {s}",
+                        stats.newton,
+                        eval.max_norm(),
+                        stats.krylov - krylov
+                    );
+                }
             }
+            // a load that strains the area or volume past the bound within the step: the
+            // multipliers' update inside it (Uzawa), Newton again from the converged positions
+            if updates == MAX_UPDATES || self.im.cells.constraint_error()? <= CONSTRAINT_TOL {
+                break;
+            }
+            self.im.cells.update_multipliers()?;
+            updates += 1;
+            newton_here = 0;
+            eval = self.evaluate(&t, &start, &v0, h, &mut stats)?;
         }
         stats.residual = eval.max_norm();
         // the field of the step's end: u = A⁻¹(f_walls + Wᵀ F(x))

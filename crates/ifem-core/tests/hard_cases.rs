@@ -1,0 +1,97 @@
+//! Hard cases for deformable cells (issue 15 item 6), each held by the implicit elastic step with
+//! the physiological preset: the run stays finite, the cells do not interpenetrate, and every
+//! cell keeps its volume within 0.5 % and its area within 1 % (the bounds item 3 asks for).
+
+use ifem_core::run::Run;
+use ifem_core::scene::Scene;
+use ifem_fluid::SolverOptions;
+
+/// A 24 × 20 × 12 µm box on 16 × 14 × 8 elements with `cells` (TOML) of the physiological preset
+/// (400 particles), `extra` appended.
+fn run(shear_rate: f64, viscosity: f64, dt: f64, cells: &str, extra: &str) -> Run {
+    let text = format!(
+        "[domain]\nsize_um = [24.0, 20.0, 12.0]\nelements = [16, 14, 8]\nband_ratio = 1.0\n\
+         [flow]\nshear_rate_per_s = {shear_rate}\nviscosity_pa_s = {viscosity}\n\
+         [time]\ndt_s = {dt}\nend_s = 1.0\n\
+         [cells]\nstiffness = \"physiological\"\nnodes = 400\n{cells}\n{extra}"
+    );
+    Run::new(Scene::from_toml(&text).unwrap(), None, &SolverOptions::default()).unwrap()
+}
+
+/// Takes `steps` steps and checks the bounds after each.
+fn holds(run: &mut Run, steps: usize) {
+    for _ in 0..steps {
+        let r = run.step().unwrap_or_else(|e| panic!("step failed: {e}")).clone();
+        for (v, a) in r.relative_volumes.iter().zip(&r.relative_areas) {
+            assert!((v - 1.0).abs() < 5e-3, "volume {v} at t = {}", r.time);
+            assert!((a - 1.0).abs() < 1e-2, "area {a} at t = {}", r.time);
+        }
+        let cells = run.sim.cells().unwrap();
+        assert!(cells.positions.iter().flatten().all(|p| p.iter().all(|c| c.is_finite())));
+        for (i, x) in cells.positions.iter().enumerate() {
+            for (j, y) in cells.positions.iter().enumerate() {
+                if i != j {
+                    let inside = cells.model.vertices_inside(x, y);
+                    assert_eq!(inside, 0, "{inside} vertices of cell {i} inside cell {j} at t = {}", r.time);
+                }
+            }
+        }
+    }
+}
+
+const MORSE: &str =
+    "[aggregation]\nrange = \"coarse-grained\"\ncoarse_grained_width_um = 1.0\ncutoff_um = 1.2";
+
+#[test]
+fn two_cells_pressed_below_the_wells_minimum_push_apart_without_crossing() {
+    // rims 0.39 µm apart against the well's r0 = 0.49 µm: the repulsive side
+    let cells = "[[cells.rouleau]]\ncount = 2\nspacing_um = 2.8\naxis = [0.0, 1.0, 0.0]\ncenter_um = [12.0, 0.0, 0.0]";
+    let mut r = run(100.0, 1.2e-2, 1e-4, cells, MORSE);
+    holds(&mut r, 6);
+}
+
+#[test]
+fn a_cell_squeezed_near_a_wall_keeps_its_volume() {
+    // the flat cell's upper face 3.8 µm under the wall at y = 10 µm: as close as the set-up
+    // admits on this mesh (2.6 element sizes, `CoreError::TooCloseToWall`)
+    let cells = "[[cells.place]]\ncenter_um = [12.0, 5.0, 0.0]\naxis = [0.0, 1.0, 0.0]";
+    let mut r = run(50.0, 1.2e-3, 1e-3, cells, "");
+    holds(&mut r, 8);
+}
+
+#[test]
+fn a_cell_crossing_the_periodic_face_stays_whole() {
+    // centred on the periodic face x = 0, carried across it at 75 µm/s
+    let cells = "[[cells.place]]\ncenter_um = [0.2, 1.5, 0.0]\naxis = [0.0, 0.0, 1.0]";
+    let mut r = run(50.0, 1.2e-3, 1e-3, cells, "");
+    holds(&mut r, 10);
+    let x = r.sim.cells().unwrap().model.center(&r.sim.cells().unwrap().positions[0]).x;
+    assert!(x > 0.2 + 0.5, "the cell moved with the flow (centre x = {x} µm)");
+}
+
+#[test]
+fn a_doublet_at_fifty_per_second_stays_bounded() {
+    let cells = "[[cells.rouleau]]\ncount = 2\nspacing_um = 2.9\naxis = [0.0, 1.0, 0.0]\ncenter_um = [12.0, 0.0, 0.0]";
+    let mut r = run(50.0, 1.2e-3, 2e-4, cells, MORSE);
+    holds(&mut r, 5);
+}
+
+#[test]
+fn the_interpenetration_check_sees_a_cell_inside_another() {
+    let r = run(10.0, 1.2e-3, 1e-3, "[[cells.place]]\ncenter_um = [12.0, 0.0, 0.0]\naxis = [0.0, 1.0, 0.0]", "");
+    let cells = r.sim.cells().unwrap();
+    let x = &cells.positions[0];
+    let moved = |d: [f64; 3]| -> Vec<nalgebra::Point3<f64>> {
+        x.iter().map(|p| p + nalgebra::Vector3::from(d)).collect()
+    };
+    let n = cells.model.n_surface();
+    // 1 µm along the disc's plane: most of the surface lies inside the other
+    let inside = cells.model.vertices_inside(&moved([1.0, 0.0, 0.0]), x);
+    assert!(inside > n / 4 && inside < n, "{inside} of {n}");
+    // 9 µm apart: none
+    assert_eq!(cells.model.vertices_inside(&moved([9.0, 0.0, 0.0]), x), 0);
+    // shrunk about its centre by 10 %: every vertex inside
+    let c = cells.model.center(x);
+    let shrunk: Vec<_> = x.iter().map(|p| c + (p - c) * 0.9).collect();
+    assert_eq!(cells.model.vertices_inside(&shrunk, x), n);
+}
