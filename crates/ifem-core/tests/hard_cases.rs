@@ -78,7 +78,8 @@ fn a_doublet_at_fifty_per_second_stays_bounded() {
 
 #[test]
 fn the_interpenetration_check_sees_a_cell_inside_another() {
-    let r = run(10.0, 1.2e-3, 1e-3, "[[cells.place]]\ncenter_um = [12.0, 0.0, 0.0]\naxis = [0.0, 1.0, 0.0]", "");
+    let r =
+        run(10.0, 1.2e-3, 1e-3, "[[cells.place]]\ncenter_um = [12.0, 0.0, 0.0]\naxis = [0.0, 1.0, 0.0]", "");
     let cells = r.sim.cells().unwrap();
     let x = &cells.positions[0];
     let moved = |d: [f64; 3]| -> Vec<nalgebra::Point3<f64>> {

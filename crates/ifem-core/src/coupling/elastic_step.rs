@@ -247,40 +247,9 @@ impl Coupled<'_> {
                 self.evaluate(&t, &start, &v0, h, &mut stats)?
             }
         };
-        let mut newton_here = 0;
         let mut updates = 0;
         loop {
-            while eval.max_norm() > tol {
-                if newton_here == MAX_NEWTON {
-                    return Err(self.unconverged(stats, eval.max_norm(), tol, h));
-                }
-                stats.newton += 1;
-                newton_here += 1;
-                let krylov = stats.krylov;
-                let delta = self.newton_direction(&t, (&start, &eval), h, tol, &mut stats)?;
-                let y = flat(&self.im.cells.positions);
-                let mut s = 1.0;
-                eval = loop {
-                    let trial: Vec<f64> = y.iter().zip(&delta).map(|(a, d)| a + s * d).collect();
-                    set_flat(&mut self.im.cells, &trial);
-                    match self.evaluate(&t, &start, &v0, h, &mut stats) {
-                        Ok(e) if e.norm() < eval.norm() || e.max_norm() <= tol => break e,
-                        _ if s < 0.5f64.powi(MAX_HALVINGS as i32) => {
-                            set_flat(&mut self.im.cells, &y);
-                            return Err(self.unconverged(stats, eval.max_norm(), tol, h));
-                        }
-                        _ => s *= 0.5,
-                    }
-                };
-                if trace() {
-                    eprintln!(
-                        "implicit elastic: Newton {}: max |R| {:.3e} µm, GMRES {}, step {s}",
-                        stats.newton,
-                        eval.max_norm(),
-                        stats.krylov - krylov
-                    );
-                }
-            }
+            eval = self.newton(&t, (&start, &v0), eval, h, tol, &mut stats)?;
             // a load that strains the area or volume past the bound within the step: the
             // multipliers' update inside it (Uzawa), Newton again from the converged positions
             if updates == MAX_UPDATES || self.im.cells.constraint_error()? <= CONSTRAINT_TOL {
@@ -288,7 +257,6 @@ impl Coupled<'_> {
             }
             self.im.cells.update_multipliers()?;
             updates += 1;
-            newton_here = 0;
             eval = self.evaluate(&t, &start, &v0, h, &mut stats)?;
         }
         stats.residual = eval.max_norm();
@@ -313,6 +281,52 @@ impl Coupled<'_> {
         self.im.cells.update_multipliers()?;
         self.im.last_velocity = Some(eval.velocity.clone());
         Ok((Substep::new((viscosity, flow_rate), field, eval.velocity, eval.forces, eval.spins), stats))
+    }
+
+    /// Newton with a halving line search from `eval` (the residual at the present positions)
+    /// to `max |R| ≤ tol`; at most [`MAX_NEWTON`] iterations.
+    fn newton(
+        &mut self,
+        t: &Transfer,
+        (start, v0): (&[Vec<Point3<f64>>], &[[f64; 3]]),
+        mut eval: Evaluation,
+        h: f64,
+        tol: f64,
+        stats: &mut ElasticStats,
+    ) -> Result<Evaluation, CoreError> {
+        let mut newton = 0;
+        while eval.max_norm() > tol {
+            if newton == MAX_NEWTON {
+                return Err(self.unconverged(*stats, eval.max_norm(), tol, h));
+            }
+            stats.newton += 1;
+            newton += 1;
+            let krylov = stats.krylov;
+            let delta = self.newton_direction(t, (start, &eval), h, tol, stats)?;
+            let y = flat(&self.im.cells.positions);
+            let mut s = 1.0;
+            eval = loop {
+                let trial: Vec<f64> = y.iter().zip(&delta).map(|(a, d)| a + s * d).collect();
+                set_flat(&mut self.im.cells, &trial);
+                match self.evaluate(t, start, v0, h, stats) {
+                    Ok(e) if e.norm() < eval.norm() || e.max_norm() <= tol => break e,
+                    _ if s < 0.5f64.powi(MAX_HALVINGS as i32) => {
+                        set_flat(&mut self.im.cells, &y);
+                        return Err(self.unconverged(*stats, eval.max_norm(), tol, h));
+                    }
+                    _ => s *= 0.5,
+                }
+            };
+            if trace() {
+                eprintln!(
+                    "implicit elastic: Newton {}: max |R| {:.3e} µm, GMRES {}, step {s}",
+                    stats.newton,
+                    eval.max_norm(),
+                    stats.krylov - krylov
+                );
+            }
+        }
+        Ok(eval)
     }
 
     /// The residual at the cells' present (trial) positions: forces there, their velocity with
