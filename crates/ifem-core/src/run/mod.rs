@@ -354,7 +354,15 @@ impl Run {
         let pictures = dir.join("pictures");
         std::fs::create_dir_all(&pictures).map_err(|e| io(&pictures, e))?;
         let path = pictures.join(format!("cells_{steps:06}.png"));
-        crate::output::picture::cells_picture(&path, &self.sim, &self.scene.title)
+        let flow = &self.scene.flow;
+        let caption = format!(
+            "{}; µ = {} Pa·s, γ̇ = {} 1/s (µγ̇ = {:.3} Pa)",
+            self.scene.title,
+            flow.viscosity_pa_s,
+            flow.shear_rate_per_s,
+            flow.viscosity_pa_s * flow.shear_rate_per_s
+        );
+        crate::output::picture::cells_picture(&path, &self.sim, &caption)
     }
 
     fn write_collections(&self) -> Result<(), CoreError> {
