@@ -52,7 +52,9 @@ pub struct Case {
     pub quantity: String,
     /// The reference value and its source.
     pub reference: String,
-    /// The measured value.
+    /// The measured value (NaN where a case found none, e.g. no transition in its range; JSON
+    /// writes it as `null`, read back as NaN).
+    #[serde(deserialize_with = "nan_for_null")]
     pub measured: f64,
     /// The tolerance, in words.
     pub tolerance: String,
@@ -60,6 +62,11 @@ pub struct Case {
     pub pass: bool,
     /// Everything else a reader needs (meshes, errors, orders, parameter set).
     pub detail: String,
+}
+
+/// A number, or `null` (what serde_json writes for a non-finite one) as NaN.
+fn nan_for_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
 }
 
 fn sci(v: &[f64]) -> String {
