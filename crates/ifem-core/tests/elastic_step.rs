@@ -51,6 +51,16 @@ fn capsule_in_box(
     size: [f64; 3],
     elements: [usize; 3],
 ) -> (Simulation, Arc<CellModel>) {
+    capsule_with(dt, nodes, size, elements, false)
+}
+
+fn capsule_with(
+    dt: f64,
+    nodes: usize,
+    size: [f64; 3],
+    elements: [usize; 3],
+    elastic_preconditioner: bool,
+) -> (Simulation, Arc<CellModel>) {
     let placement = Placement::new([0.5 * size[0], 0.0, 0.0], [0.0, 0.0, 1.0]).unwrap();
     let spec = CellSpec::physiological(&capsule(), nodes, vec![placement]).unwrap();
     let model = spec.model.clone();
@@ -62,8 +72,39 @@ fn capsule_in_box(
         shear_rate: 10.0,
         viscosity: 1.2e-3,
     };
-    let opts = StepOptions { dt, form: StiffeningForm::ImplicitElastic, ..Default::default() };
+    let opts = StepOptions {
+        dt,
+        form: StiffeningForm::ImplicitElastic,
+        elastic_preconditioner,
+        ..Default::default()
+    };
     (Simulation::new(geometry, Some(spec), None, opts, &SolverOptions::default()).unwrap(), model)
+}
+
+/// The preconditioner (`elastic_precond`) changes the cost, not the answer: five steps of 10 ms
+/// from rest with and without it end at the same D (Newton's tolerance, not GMRES's, sets the
+/// answer) with fewer GMRES iterations.
+#[test]
+fn the_preconditioner_changes_the_cost_not_the_answer() {
+    let run = |pre: bool| {
+        let (mut sim, model) = capsule_with(1e-2, 400, [24.0, 16.0, 12.0], [16, 12, 8], pre);
+        for _ in 0..5 {
+            sim.step().unwrap();
+        }
+        (taylor(&model, &sim.cells().unwrap().positions[0]), sim.counters)
+    };
+    let ((d_plain, plain), (d_pre, pre)) = (run(false), run(true));
+    eprintln!("D {d_plain} / {d_pre}; GMRES {} / {}", plain.krylov_iterations, pre.krylov_iterations);
+    assert!(d_plain > 0.003, "the capsule deforms: D = {d_plain}");
+    assert!((d_pre / d_plain - 1.0).abs() < 1e-4, "D {d_plain} without, {d_pre} with");
+    assert_eq!(plain.preconditioner_builds, 0);
+    assert!(pre.preconditioner_builds >= 1);
+    assert!(
+        2 * pre.krylov_iterations < plain.krylov_iterations,
+        "GMRES {} with, {} without",
+        pre.krylov_iterations,
+        plain.krylov_iterations
+    );
 }
 
 /// Runs `sim` for `duration` (s) and measures it.

@@ -17,6 +17,11 @@
 //! the rigid cells' mobility block, counted in iterations), or when the step shrinks below a
 //! quarter of the one it was built for. The plain operator's factor is not touched
 //! (`factorizations` counts the fluid operator only).
+//!
+//! It is off by default (`time.elastic_preconditioner`): each GMRES iteration then costs a solve
+//! of `B` beside the one of `A`, so it pays only where the unpreconditioned step needs many
+//! iterations (dt well above the membrane's relaxation time µa/G_s; README, "Deformable cells
+//! in flow"). It leaves out the negative stiffness of an attraction, where GMRES still works.
 
 use std::time::Instant;
 

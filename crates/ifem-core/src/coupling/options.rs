@@ -82,7 +82,8 @@ pub struct StepOptions {
     /// the cell radius (`max |R| ≤ tol · R0`). Default 1e-6.
     pub newton_tol: f64,
     /// Implicit elastic step: precondition Newton's systems (the `elastic_precond` module).
-    /// Default true; ignored with the iterative fluid solver.
+    /// Default false (it pays only where the step is stiff); ignored with the iterative fluid
+    /// solver.
     pub elastic_preconditioner: bool,
 }
 
@@ -110,7 +111,7 @@ impl Default for StepOptions {
             constraint_tol: 1e-7,
             local_mobility_rings: Some(DEFAULT_LOCAL_RINGS),
             newton_tol: 1e-6,
-            elastic_preconditioner: true,
+            elastic_preconditioner: false,
         }
     }
 }

@@ -78,8 +78,11 @@ pub struct Time {
     /// linearization (µ_eff 8e-5 relative on the default rouleau with per-shape blocks).
     pub local_mobility_rings: usize,
     /// Implicit elastic step: precondition its Newton systems with the plain operator stiffened
-    /// by the cells' stiffness (a second factorization, rebuilt when stale; about 3× fewer GMRES
-    /// iterations and 3.5× the memory on a 2,295-node mesh). Default true; ignored with the
+    /// by the cells' stiffness (a second factorization, rebuilt when stale). It pays only where
+    /// the step is stiff (dt well above the membrane's relaxation time µa/G_s): 1.4–3× fewer
+    /// GMRES iterations, but each costs a second solve, a build about 60 iterations, and the
+    /// memory grows 3.5–4× (measured 2026-12-20: −15 % wall time at Ca = 0.007, dt = 2 ms;
+    /// +48 % on `physiological-cell-10.toml` at dt = 1 ms). Default false; ignored with the
     /// iterative fluid solver.
     pub elastic_preconditioner: bool,
 }
@@ -100,7 +103,7 @@ impl Default for Time {
             stiffening_form: StiffeningForm::Auto,
             marker_spacing: crate::coupling::options::DEFAULT_MARKER_SPACING,
             local_mobility_rings: crate::coupling::options::DEFAULT_LOCAL_RINGS,
-            elastic_preconditioner: true,
+            elastic_preconditioner: false,
         }
     }
 }
