@@ -295,3 +295,25 @@ fn figures_draw_references_bars_and_notes() {
     assert!(!dir.join("empty.png").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn pictures_of_the_cells_are_written_when_asked() {
+    let dir = tmp("pictures");
+    let text = SCENE.replace("checkpoint_every = 2", "checkpoint_every = 2\npictures_every = 4");
+    let mut run = Run::new(Scene::from_toml(&text).unwrap(), Some(dir.clone()), &Default::default()).unwrap();
+    while !run.finished() {
+        run.step().unwrap();
+    }
+    // every 4 steps and at the end (6): two pictures, real PNGs, nothing half-written
+    let mut names: Vec<String> = std::fs::read_dir(dir.join("pictures"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(names, ["cells_000004.png", "cells_000006.png"]);
+    for n in &names {
+        let bytes = std::fs::read(dir.join("pictures").join(n)).unwrap();
+        assert!(bytes.starts_with(b"\x89PNG\r\n\x1a\n") && bytes.len() > 10_000, "{n}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
