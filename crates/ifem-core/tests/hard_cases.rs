@@ -39,14 +39,20 @@ fn holds(run: &mut Run, steps: usize) {
     }
 }
 
+/// Two cells stacked along y, `spacing` (µm) centre to centre, at the box centre.
+fn doublet(spacing: f64) -> String {
+    format!(
+        "[[cells.rouleau]]\ncount = 2\nspacing_um = {spacing}\naxis = [0.0, 1.0, 0.0]\ncenter_um = [12.0, 0.0, 0.0]"
+    )
+}
+
 const MORSE: &str =
     "[aggregation]\nrange = \"coarse-grained\"\ncoarse_grained_width_um = 1.0\ncutoff_um = 1.2";
 
 #[test]
 fn two_cells_pressed_below_the_wells_minimum_push_apart_without_crossing() {
     // rims 0.39 µm apart against the well's r0 = 0.49 µm: the repulsive side
-    let cells = "[[cells.rouleau]]\ncount = 2\nspacing_um = 2.8\naxis = [0.0, 1.0, 0.0]\ncenter_um = [12.0, 0.0, 0.0]";
-    let mut r = run(100.0, 1.2e-2, 1e-4, cells, MORSE);
+    let mut r = run(100.0, 1.2e-2, 1e-4, &doublet(2.8), MORSE);
     holds(&mut r, 6);
 }
 
@@ -71,8 +77,7 @@ fn a_cell_crossing_the_periodic_face_stays_whole() {
 
 #[test]
 fn a_doublet_at_fifty_per_second_stays_bounded() {
-    let cells = "[[cells.rouleau]]\ncount = 2\nspacing_um = 2.9\naxis = [0.0, 1.0, 0.0]\ncenter_um = [12.0, 0.0, 0.0]";
-    let mut r = run(50.0, 1.2e-3, 2e-4, cells, MORSE);
+    let mut r = run(50.0, 1.2e-3, 2e-4, &doublet(2.9), MORSE);
     holds(&mut r, 5);
 }
 

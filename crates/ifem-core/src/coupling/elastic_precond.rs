@@ -104,7 +104,7 @@ impl ElasticPreconditioner {
         g.map_inplace(|v| h * v);
         let t_products = t0.elapsed().as_secs_f64();
         let factor = flow.stiffened(&g)?;
-        if std::env::var_os("IFEM_CORE_TRACE").is_some() {
+        if super::elastic_step::trace() {
             eprintln!(
                 "implicit elastic: preconditioner: K̄ {} nnz, G {} nnz in {t_products:.2} s, factor {:.2} s",
                 kbar.nnz(),

@@ -118,7 +118,7 @@ impl Evaluation {
 }
 
 /// Whether `IFEM_CORE_TRACE` asks for the Newton iterations on stderr.
-fn trace() -> bool {
+pub(super) fn trace() -> bool {
     std::env::var_os("IFEM_CORE_TRACE").is_some()
 }
 
