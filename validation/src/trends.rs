@@ -21,7 +21,7 @@ use anyhow::{Context, Result};
 use ifem_core::output::plot;
 use ifem_core::run::Summary;
 use serde::{Deserialize, Serialize};
-use sweep::{Holding, Kind, Options};
+use sweep::{Cells, Holding, Kind, Options};
 
 use crate::Case;
 use crate::accuracy::{self, Knob};
@@ -89,8 +89,15 @@ fn measure_sweep(
 ) -> Result<Vec<Row>> {
     // the tie: the committed report's sweeps and the accuracy table that judges them were run
     // with it (rigid cells at markers are the sweep's default since 2026-12-17)
-    let opts =
-        Options { kind, values, out: out.to_path_buf(), end_time, jobs: 2, holding: Some(Holding::Tie) };
+    let opts = Options {
+        kind,
+        values,
+        out: out.to_path_buf(),
+        end_time,
+        jobs: 2,
+        holding: Some(Holding::Tie),
+        cells: Cells::Printed,
+    };
     // the sweep writes its table and plot under `out`
     let mut rows = Vec::new();
     for (case, r) in sweep::sweep(&opts)? {
@@ -114,6 +121,7 @@ pub fn measure(out: &Path) -> Result<Data> {
         end_time: None,
         jobs: 2,
         holding: Some(Holding::Tie),
+        cells: Cells::Printed,
     };
     let mut controls: Vec<sweep::Case> = sweep::cases(&opts)?.into_iter().skip(1).collect();
     for (c, alpha) in controls.iter_mut().zip([5.0, 25.0]) {
@@ -489,7 +497,7 @@ pub fn plots(d: &Data, acc: &[accuracy::Row], out: &Path) -> Result<()> {
             continue;
         }
         let points: Vec<sweep::Point> = rows.iter().map(Row::point).collect();
-        let mut fig = sweep::figure(kind, Holding::Tie, &points);
+        let mut fig = sweep::figure(kind, sweep::base_description(Cells::Printed, Holding::Tie), &points);
         fig.series[0].y_err = bars(&rows, table.as_ref());
         if kind == Kind::Stiffness {
             // the hardened cells' point is shared: their tie is the one the controls copy

@@ -22,6 +22,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result};
 use clap::ValueEnum;
 use ifem_core::checkpoint::Checkpoint;
+use ifem_core::coupling::StiffeningForm;
 use ifem_core::output::{plot, write_atomic};
 use ifem_core::run::{Run, Summary};
 use ifem_core::scene::{Scene, StiffnessName};
@@ -30,6 +31,29 @@ use rayon::prelude::*;
 const SHEAR_SCENE: &str = include_str!("../../shear-app/scenes/default.toml");
 const TIE_SCENE: &str = include_str!("../../shear-app/scenes/rouleau-tie.toml");
 const TUBE_SCENE: &str = include_str!("../../tube-app/scenes/default.toml");
+const DOUBLET_SCENE: &str = include_str!("../../shear-app/scenes/physiological-doublet.toml");
+
+/// Plasma's viscosity (Pa·s) for the physiological doublet's cases (the shipped scene runs
+/// at 12 mPa·s to reach 1.2 Pa at 100 1/s).
+const PLASMA_PA_S: f64 = 1.2e-3;
+
+/// The physiological doublet's centre distance in the sweep (µm): the rims start at the
+/// coarse-grained well's r0 (0.49 µm; the rims are 2.41 µm thick), not 0.2 µm outside it as in
+/// the shipped scene. Snapping that 0.2 µm in takes ~10 µs in plasma, so at the low rates' steps
+/// (20 ms at 0.5 1/s) the first step would be split ~2¹⁰ times.
+const SWEEP_DOUBLET_SPACING_UM: f64 = 2.9;
+
+/// Which cells the sheared box holds (shear-rate sweep).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ValueEnum)]
+pub enum Cells {
+    /// The paper's printed cells (normal stiffness, rigid for all purposes: Ca ≈ 1e-8), two at
+    /// 3.96 µm (shear-app's default scene, or rouleau-tie.toml with the tie).
+    #[default]
+    Printed,
+    /// Two physiological cells (issue 15's preset, G_s = 5.3 µN/m) with the coarse-grained
+    /// Morse, in plasma (shear-app's physiological-doublet.toml at 1.2 mPa·s, 2.9 µm apart).
+    Physiological,
+}
 
 /// Which sweep.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -52,6 +76,9 @@ pub enum Holding {
     /// aggregation explicit (steps capped at [`MAX_DT_S`]); the cells' elasticity is seen
     /// (damped by the tie), so the stiffness sweep runs with it.
     Tie,
+    /// The cells deform, held by the implicit elastic step (backward Euler in the particle
+    /// positions, the fluid operator factored once): physiological cells only.
+    ImplicitElastic,
 }
 
 /// What to sweep and where.
@@ -69,6 +96,8 @@ pub struct Options {
     pub jobs: usize,
     /// The sheared box's holding (`None`: markers for the shear rate, the tie for the stiffness).
     pub holding: Option<Holding>,
+    /// The cells (the shear-rate sweep; the others take the printed cells).
+    pub cells: Cells,
 }
 
 /// One case: its label, its swept value (for the plot) and its scene.
@@ -86,10 +115,14 @@ pub fn cases(args: &Options) -> Result<Vec<Case>> {
     let mut out = Vec::new();
     match args.kind {
         Kind::ShearRate => {
-            let holding = args.holding.unwrap_or(default_holding(Kind::ShearRate));
-            for v in args.values.clone().unwrap_or_else(|| vec![0.125, 0.5, 1.0, 3.0, 12.0, 24.0]) {
+            let holding = args.holding.unwrap_or(default_holding(Kind::ShearRate, args.cells));
+            let defaults = match args.cells {
+                Cells::Printed => vec![0.125, 0.5, 1.0, 3.0, 12.0, 24.0],
+                Cells::Physiological => vec![0.5, 1.6, 5.0, 16.0, 50.0],
+            };
+            for v in args.values.clone().unwrap_or(defaults) {
                 anyhow::ensure!(v > 0.0 && v.is_finite(), "--values: shear rates must be positive, got {v}");
-                let mut s = shear_scene(holding)?;
+                let mut s = shear_scene(args.cells, holding)?;
                 at_shear_rate(&mut s, v, holding);
                 s.title = format!("sweep shear rate {v} 1/s");
                 out.push(Case { label: format!("{v}"), value: v, scene: s });
@@ -97,6 +130,10 @@ pub fn cases(args: &Options) -> Result<Vec<Case>> {
         }
         Kind::Stiffness => {
             anyhow::ensure!(args.values.is_none(), "--values does not apply to the stiffness sweep");
+            anyhow::ensure!(
+                args.cells == Cells::Printed,
+                "--cells physiological: the stiffness sweep compares the paper's printed presets"
+            );
             anyhow::ensure!(
                 args.holding.is_none_or(|h| h == Holding::Tie),
                 "--holding markers: the stiffness sweep needs cells whose elasticity is seen (the tie); rigid cells have none"
@@ -109,7 +146,7 @@ pub fn cases(args: &Options) -> Result<Vec<Case>> {
             .into_iter()
             .enumerate()
             {
-                let mut s = shear_scene(Holding::Tie)?;
+                let mut s = shear_scene(Cells::Printed, Holding::Tie)?;
                 at_shear_rate(&mut s, 2.5, Holding::Tie);
                 s.cells.stiffness = stiff;
                 s.title = format!("sweep stiffness {name} at 2.5 1/s");
@@ -121,6 +158,10 @@ pub fn cases(args: &Options) -> Result<Vec<Case>> {
             anyhow::ensure!(
                 args.holding.is_none(),
                 "--holding does not apply to the tube (tube-app's default)"
+            );
+            anyhow::ensure!(
+                args.cells == Cells::Printed,
+                "--cells physiological does not apply to the tube (tube-app's default cells)"
             );
             for d in args.values.clone().unwrap_or_else(|| vec![20.0, 25.0, 30.0]) {
                 anyhow::ensure!(d > 0.0 && d.is_finite(), "--values: diameters must be positive, got {d}");
@@ -146,18 +187,51 @@ pub fn cases(args: &Options) -> Result<Vec<Case>> {
     Ok(out)
 }
 
-/// The holding a sweep uses when none is asked: markers for the shear rate, the tie for the
-/// stiffness (the tube has none; its figure ignores it).
-fn default_holding(kind: Kind) -> Holding {
-    if kind == Kind::ShearRate { Holding::Markers } else { Holding::Tie }
+/// The holding a sweep uses when none is asked: for the shear rate markers (printed cells) or
+/// the implicit elastic step (physiological cells), the tie for the stiffness (the tube has
+/// none; its figure ignores it).
+pub fn default_holding(kind: Kind, cells: Cells) -> Holding {
+    match (kind, cells) {
+        (Kind::ShearRate, Cells::Printed) => Holding::Markers,
+        (Kind::ShearRate, Cells::Physiological) => Holding::ImplicitElastic,
+        _ => Holding::Tie,
+    }
 }
 
-/// The sheared box's base scene for `holding`.
-fn shear_scene(holding: Holding) -> Result<Scene> {
-    Ok(Scene::from_toml(match holding {
-        Holding::Markers => SHEAR_SCENE,
-        Holding::Tie => TIE_SCENE,
-    })?)
+/// The sheared box's base scene for `cells` held by `holding`.
+fn shear_scene(cells: Cells, holding: Holding) -> Result<Scene> {
+    Ok(match (cells, holding) {
+        (Cells::Printed, Holding::Markers) => Scene::from_toml(SHEAR_SCENE)?,
+        (Cells::Printed, Holding::Tie) => Scene::from_toml(TIE_SCENE)?,
+        (Cells::Printed, Holding::ImplicitElastic) => anyhow::bail!(
+            "--holding implicit-elastic: the printed cells are rigid for all purposes (Ca ≈ 1e-8); use --cells physiological"
+        ),
+        (Cells::Physiological, Holding::Tie) => anyhow::bail!(
+            "--holding tie with --cells physiological: the tie damps the deformation (α·Δt·G); use implicit-elastic, or markers for the same cells held rigid"
+        ),
+        (Cells::Physiological, h) => {
+            let mut s = Scene::from_toml(DOUBLET_SCENE)?;
+            s.flow.viscosity_pa_s = PLASMA_PA_S;
+            for r in &mut s.cells.rouleau {
+                r.spacing_um = SWEEP_DOUBLET_SPACING_UM;
+            }
+            s.time.stiffening_form = match h {
+                Holding::Markers => StiffeningForm::RigidCells,
+                _ => StiffeningForm::ImplicitElastic,
+            };
+            s
+        }
+    })
+}
+
+/// How a sweep's base scene holds its cells, in words (the plot's legend).
+pub fn base_description(cells: Cells, holding: Holding) -> &'static str {
+    match (cells, holding) {
+        (Cells::Printed, Holding::Markers) => "shear-app's default scene (rigid cells at markers)",
+        (Cells::Printed, _) => "shear-app's rouleau-tie scene",
+        (Cells::Physiological, Holding::Markers) => "physiological doublet in plasma, held rigid at markers",
+        (Cells::Physiological, _) => "physiological doublet in plasma, deforming (implicit elastic step)",
+    }
 }
 
 /// Sets the shear rate and scales the time step, the end time and the averaging window by
@@ -283,7 +357,11 @@ pub fn sweep(args: &Options) -> Result<Vec<(Case, Result<Summary>)>> {
     if !points.is_empty() {
         plot::figure(
             &args.out.join(format!("{name}.png")),
-            &figure(args.kind, args.holding.unwrap_or(default_holding(args.kind)), &points),
+            &figure(
+                args.kind,
+                base_description(args.cells, args.holding.unwrap_or(default_holding(args.kind, args.cells))),
+                &points,
+            ),
         )?;
     }
     eprintln!("sweep: table {}, plot {}", table.display(), args.out.join(format!("{name}.png")).display());
@@ -318,11 +396,7 @@ fn parameter_family(p: &str) -> &str {
 /// naming the parameter set, and beside ours what the paper gives for the same curve — a
 /// reference line where one exists, otherwise its trend in words (Figs. 12, 17 and 21 print no
 /// values).
-pub fn figure(kind: Kind, holding: Holding, points: &[Point]) -> plot::Figure {
-    let base = match holding {
-        Holding::Markers => "shear-app's default scene (rigid cells at markers)",
-        Holding::Tie => "shear-app's rouleau-tie scene",
-    };
+pub fn figure(kind: Kind, base: &str, points: &[Point]) -> plot::Figure {
     let xy: Vec<(f64, f64)> = points.iter().map(|p| (p.value, p.mu_relative)).collect();
     let mut families: Vec<&str> = points.iter().map(|p| parameter_family(&p.parameter_set)).collect();
     families.dedup();
@@ -389,5 +463,45 @@ pub fn figure(kind: Kind, holding: Holding, points: &[Point]) -> plot::Figure {
         y_label: y_label.into(),
         series,
         notes,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn options(cells: Cells, holding: Option<Holding>) -> Options {
+        Options {
+            kind: Kind::ShearRate,
+            values: None,
+            out: PathBuf::from("unused"),
+            end_time: None,
+            jobs: 1,
+            holding,
+            cells,
+        }
+    }
+
+    #[test]
+    fn physiological_cases_are_the_doublet_in_plasma_at_equal_strain_per_step() {
+        let all = cases(&options(Cells::Physiological, None)).unwrap();
+        let rates: Vec<f64> = all.iter().map(|c| c.value).collect();
+        assert_eq!(rates, [0.5, 1.6, 5.0, 16.0, 50.0]);
+        for c in &all {
+            let s = &c.scene;
+            assert_eq!(s.cells.stiffness, StiffnessName::Physiological);
+            assert_eq!(s.time.stiffening_form, StiffeningForm::ImplicitElastic);
+            assert_eq!(s.flow.viscosity_pa_s, PLASMA_PA_S);
+            assert_eq!(s.cells.rouleau[0].spacing_um, SWEEP_DOUBLET_SPACING_UM);
+            assert!(s.aggregation.is_some());
+            // the shipped scene's strain per step (0.01) and total strain (5)
+            assert!((s.time.dt_s * c.value - 0.01).abs() < 1e-12, "{}", s.time.dt_s);
+            assert!((s.time.end_s * c.value - 5.0).abs() < 1e-9, "{}", s.time.end_s);
+        }
+        let rigid = cases(&options(Cells::Physiological, Some(Holding::Markers))).unwrap();
+        assert!(rigid.iter().all(|c| c.scene.time.stiffening_form == StiffeningForm::RigidCells));
+        // the printed cells keep their scenes
+        let printed = cases(&options(Cells::Printed, None)).unwrap();
+        assert!(printed.iter().all(|c| c.scene.cells.stiffness == StiffnessName::Normal));
     }
 }

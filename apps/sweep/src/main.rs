@@ -4,6 +4,7 @@
 //! cargo run --release -p sweep -- shear-rate   # µ_eff against γ̇, 0.125 … 24 1/s (Fig. 12)
 //! cargo run --release -p sweep -- stiffness    # µ_eff for hardened / normal / soft cells at 2.5 1/s (Fig. 17)
 //! cargo run --release -p sweep -- diameter     # µ_rel against the tube diameter (Fig. 21)
+//! cargo run --release -p sweep -- shear-rate --cells physiological   # Fig. 12 with deforming cells
 //! ```
 //!
 //! Every case is a full run (its own directory under `<out>/<sweep>/`, with the outputs of a
@@ -20,7 +21,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Parser;
-use sweep::{Holding, Kind, Options};
+use sweep::{Cells, Holding, Kind, Options};
 
 /// Parameter sweeps of the paper's Figs. 12, 17 and 21.
 #[derive(Debug, Parser)]
@@ -45,6 +46,11 @@ struct Args {
     /// the stiffness).
     #[arg(long)]
     holding: Option<Holding>,
+    /// The cells of the shear-rate sweep: the paper's printed ones (default) or the
+    /// physiological preset's doublet in plasma (default values 0.5,1.6,5,16,50 1/s, deforming;
+    /// `--holding markers` holds the same cells rigid).
+    #[arg(long, value_enum, default_value_t = Cells::Printed)]
+    cells: Cells,
 }
 
 fn main() -> ExitCode {
@@ -56,6 +62,7 @@ fn main() -> ExitCode {
         end_time: a.end_time,
         jobs: a.jobs,
         holding: a.holding,
+        cells: a.cells,
     };
     let run = sweep::sweep(&opts).and_then(|results| {
         let failed = results.iter().filter(|(_, r)| r.is_err()).count();

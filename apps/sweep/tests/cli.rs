@@ -45,3 +45,42 @@ fn a_small_shear_rate_sweep_writes_its_table_and_resumes() {
     assert!(!bad.status.success() && err.contains("does not apply to the tube"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_physiological_sweep_runs_its_cells_held_rigid_and_refuses_the_tie() {
+    // two steps of the doublet at 50 1/s (dt = 0.2 ms), its cells held rigid at markers (the
+    // deforming cases' first steps, the faces zipping up, take ~1 min each: their scenes are
+    // checked in the library's tests)
+    let dir = std::env::temp_dir().join(format!("sweep-phys-test-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let d = dir.to_str().unwrap();
+    let args = [
+        "shear-rate",
+        "--cells",
+        "physiological",
+        "--holding",
+        "markers",
+        "--values",
+        "50",
+        "--end-time",
+        "4e-4",
+        "--out",
+        d,
+    ];
+    let r = sweep(&args);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let csv = std::fs::read_to_string(dir.join("shear-rate.csv")).unwrap();
+    let row = csv.lines().find(|l| l.starts_with("50,")).unwrap_or_else(|| panic!("{csv}"));
+    assert!(row.contains(",ok,") && row.contains("physiological cells"), "{row}");
+    let rel: f64 = row.split(',').nth(3).unwrap().parse().unwrap();
+    assert!(rel.is_finite() && rel > 0.5 && rel < 2.0, "{row}");
+    let summary = std::fs::read_to_string(dir.join("shear-rate/case-50/summary.json")).unwrap();
+    assert!(summary.contains("\"rigid-cells\""), "{summary}");
+    let bad = sweep(&["shear-rate", "--cells", "physiological", "--holding", "tie", "--out", d]);
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(!bad.status.success() && err.contains("the tie damps the deformation"), "{err}");
+    let bad = sweep(&["shear-rate", "--holding", "implicit-elastic", "--out", d]);
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(!bad.status.success() && err.contains("rigid for all purposes"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

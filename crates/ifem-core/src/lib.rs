@@ -141,11 +141,13 @@ pub enum CoreError {
         /// The largest element size that fits (µm).
         needed: f64,
     },
-    /// A cell whose stiffened region reaches a node of prescribed velocity: the wall would hold it.
+    /// A cell whose stiffened region (or, for the implicit elastic step, whose transfer support)
+    /// reaches a node of prescribed velocity: the wall would hold the cell, or take its forces.
     #[error(
-        "invalid `cells[{cell}]`: cell {cell} is too close to a wall for this mesh: its particle at {} µm stiffens an element with the wall node {} µm, so the wall would hold the cell; keep about 2.6 local element sizes between cell and wall (move the cell or refine the mesh near the wall)",
+        "invalid `cells[{cell}]`: cell {cell} is too close to a wall for this mesh: its particle at {} µm {}; keep about {} local element sizes between cell and wall (move the cell or refine the mesh near the wall)",
         point(.particle),
-        point(.wall_node)
+        reach.what(.wall_node),
+        reach.clearance()
     )]
     TooCloseToWall {
         /// The cell.
@@ -154,6 +156,8 @@ pub enum CoreError {
         particle: [f64; 3],
         /// The wall node (µm).
         wall_node: [f64; 3],
+        /// How the particle reaches it.
+        reach: WallReach,
     },
     /// A cell reached a part of the domain it may not enter (the outlet of a tube with inflow).
     #[error(
@@ -277,6 +281,40 @@ pub enum Divergence {
     /// Another error stopped the step.
     #[error("{0}")]
     Failed(Box<CoreError>),
+}
+
+/// How a particle near a wall reaches a node of prescribed velocity ([`CoreError::TooCloseToWall`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum WallReach {
+    /// The holdings that stiffen elements (the tie, the element viscosity): the particle
+    /// stiffens an element with the wall node, so the wall would hold the whole cell.
+    Stiffens,
+    /// The implicit elastic step (`B = A`): the particle interpolates from and spreads onto the
+    /// wall node, so the wall would take part of its force.
+    Spreads,
+}
+
+impl WallReach {
+    fn what(&self, node: &[f64; 3]) -> String {
+        match self {
+            Self::Stiffens => format!(
+                "stiffens an element with the wall node {} µm, so the wall would hold the cell",
+                point(node)
+            ),
+            Self::Spreads => {
+                format!("spreads its force onto the wall node {} µm, so the wall would take it", point(node))
+            }
+        }
+    }
+
+    /// The clearance that avoids it, in local element sizes: the transfer support (1.6), plus
+    /// one element where the support's elements are stiffened.
+    fn clearance(&self) -> f64 {
+        match self {
+            Self::Stiffens => 2.6,
+            Self::Spreads => 1.6,
+        }
+    }
 }
 
 fn point(p: &[f64; 3]) -> String {

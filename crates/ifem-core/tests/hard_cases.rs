@@ -9,13 +9,24 @@ use ifem_fluid::SolverOptions;
 /// A 24 × 20 × 12 µm box on 16 × 14 × 8 elements with `cells` (TOML) of the physiological preset
 /// (400 particles), `extra` appended.
 fn run(shear_rate: f64, viscosity: f64, dt: f64, cells: &str, extra: &str) -> Run {
+    set_up(shear_rate, viscosity, dt, cells, extra).unwrap()
+}
+
+/// [`run`]'s set-up, with its error.
+fn set_up(
+    shear_rate: f64,
+    viscosity: f64,
+    dt: f64,
+    cells: &str,
+    extra: &str,
+) -> Result<Run, ifem_core::CoreError> {
     let text = format!(
         "[domain]\nsize_um = [24.0, 20.0, 12.0]\nelements = [16, 14, 8]\nband_ratio = 1.0\n\
          [flow]\nshear_rate_per_s = {shear_rate}\nviscosity_pa_s = {viscosity}\n\
          [time]\ndt_s = {dt}\nend_s = 1.0\n\
          [cells]\nstiffness = \"physiological\"\nnodes = 400\n{cells}\n{extra}"
     );
-    Run::new(Scene::from_toml(&text).unwrap(), None, &SolverOptions::default()).unwrap()
+    Run::new(Scene::from_toml(&text).unwrap(), None, &SolverOptions::default())
 }
 
 /// Takes `steps` steps and checks the bounds after each.
@@ -58,11 +69,25 @@ fn two_cells_pressed_below_the_wells_minimum_push_apart_without_crossing() {
 
 #[test]
 fn a_cell_squeezed_near_a_wall_keeps_its_volume() {
-    // the flat cell's upper face 3.8 µm under the wall at y = 10 µm: as close as the set-up
-    // admits on this mesh (2.6 element sizes, `CoreError::TooCloseToWall`)
-    let cells = "[[cells.place]]\ncenter_um = [12.0, 5.0, 0.0]\naxis = [0.0, 1.0, 0.0]";
+    // the flat cell's upper face 2.6 µm (1.8 element sizes) under the wall at y = 10 µm: the
+    // implicit elastic step needs only its transfer support (1.6 element sizes) clear of the
+    // wall; the stiffened holdings would refuse it (2.6, `CoreError::TooCloseToWall`)
+    let cells = "[[cells.place]]\ncenter_um = [12.0, 6.2, 0.0]\naxis = [0.0, 1.0, 0.0]";
     let mut r = run(50.0, 1.2e-3, 1e-3, cells, "");
     holds(&mut r, 8);
+}
+
+#[test]
+fn a_cell_whose_transfer_support_reaches_the_wall_is_refused() {
+    // face 1.6 µm (1.1 element sizes) under the wall: the wall would take part of its force
+    let cells = "[[cells.place]]\ncenter_um = [12.0, 7.2, 0.0]\naxis = [0.0, 1.0, 0.0]";
+    let e = set_up(50.0, 1.2e-3, 1e-3, cells, "").err().expect("refused").to_string();
+    assert!(
+        e.contains("cells[0]")
+            && e.contains("spreads its force onto the wall node")
+            && e.contains("1.6 local element sizes"),
+        "{e}"
+    );
 }
 
 #[test]

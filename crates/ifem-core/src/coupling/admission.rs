@@ -9,10 +9,10 @@ use ifem_fluid::mesh::Mesh;
 use ifem_fluid::problem::Discretization;
 
 use super::implicit::NodeElements;
-use crate::CoreError;
 use crate::cells::CellSet;
 use crate::geometry::{Geometry, TubeDrive};
 use crate::transfer::{FluidCloud, SUPPORT_FACTOR, node_extents};
+use crate::{CoreError, WallReach};
 
 /// Refuses a mesh too coarse for the transfer kernel: the support (1.6 × the local element
 /// extent, [`SUPPORT_FACTOR`]) of the fluid nodes inside any cell's bounding box must not exceed
@@ -61,33 +61,44 @@ pub fn support_margin(mesh: &Mesh) -> f64 {
     SUPPORT_FACTOR * node_extents(mesh).iter().fold(0.0f64, |m, e| m.max(e[0]))
 }
 
-/// Refuses a cell whose stiffened region touches a wall: the implicit stiffness goes on every
-/// element around a node the cell's particles interpolate from, and if such an element has a
-/// node of prescribed velocity (a no-slip or moving wall, an inlet) the wall holds the whole cell
-/// — measured: three discs 2 µm from a tube wall moved at 0.2 µm/s in a 10 µm/s flow, and the
-/// blocked flow leaked through the pressure stabilization. A cell needs about 2.6 local element
-/// sizes (transfer support 1.6 + one element) of clearance: refine the mesh near the wall or move
-/// the cell.
+/// Refuses a cell whose stiffened region touches a wall (`stiffened`): the implicit stiffness
+/// goes on every element around a node the cell's particles interpolate from, and if such an
+/// element has a node of prescribed velocity (a no-slip or moving wall, an inlet) the wall holds
+/// the whole cell — measured: three discs 2 µm from a tube wall moved at 0.2 µm/s in a 10 µm/s
+/// flow, and the blocked flow leaked through the pressure stabilization. A cell needs about 2.6
+/// local element sizes (transfer support 1.6 + one element) of clearance: refine the mesh near
+/// the wall or move the cell. Holdings that leave the operator alone (the implicit elastic
+/// step, `stiffened` false) need only the transfer support clear of the wall, or the wall would
+/// take part of the forces the particles spread (1.6 element sizes).
 pub fn check_clear_of_walls(
     disc: &Discretization,
     cloud: &FluidCloud,
     cells: &[Vec<Point3<f64>>],
     elements: &NodeElements,
+    stiffened: bool,
 ) -> Result<(), CoreError> {
     let held = |n: usize| (0..3).all(|c| matches!(disc.dofs.dof(n, c), Dof::Fixed(_)));
+    let reach = if stiffened { WallReach::Stiffens } else { WallReach::Spreads };
     for (c, x) in cells.iter().enumerate() {
         let t = cloud.transfer(x)?;
         for (i, p) in x.iter().enumerate() {
-            let wall = elements
-                .reach(&t.w, i)
-                .flat_map(|(_, els)| els.iter())
-                .flat_map(|&e| disc.mesh.element(e).iter().copied())
-                .find(|&n| held(n));
+            let wall = if stiffened {
+                elements
+                    .reach(&t.w, i)
+                    .flat_map(|(_, els)| els.iter())
+                    .flat_map(|&e| disc.mesh.element(e).iter().copied())
+                    .find(|&n| held(n))
+            } else {
+                // the columns of W are masters; a held node is its own master (walls are not periodic)
+                let r = t.w.indptr().outer_inds_sz(i);
+                t.w.indices()[r].iter().copied().find(|&n| held(n))
+            };
             if let Some(n) = wall {
                 return Err(CoreError::TooCloseToWall {
                     cell: c,
                     particle: [p.x, p.y, p.z],
                     wall_node: disc.mesh.nodes[n],
+                    reach,
                 });
             }
         }

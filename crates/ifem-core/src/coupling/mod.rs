@@ -217,8 +217,9 @@ impl Simulation {
         let cloud =
             FluidCloud::new(&disc.mesh, &disc.dofs.master, &sim.geometry.periodic_axes(), SUPPORT_FACTOR)?;
         let elements = NodeElements::new(&disc.mesh, &disc.dofs.master);
-        admission::check_clear_of_walls(disc, &cloud, &cells.positions, &elements)?;
         let implicit = Implicit::resolve(&options, sim.flow.linear_solver().is_direct(), &cells, &disc.mesh)?;
+        let stiffened = !matches!(implicit, Implicit::ImplicitElastic);
+        admission::check_clear_of_walls(disc, &cloud, &cells.positions, &elements, stiffened)?;
         let aggregation = match aggregation {
             Some((morse, cutoff)) => {
                 let periodicity = sim.geometry.aggregation_periodicity();
