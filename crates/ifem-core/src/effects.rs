@@ -18,7 +18,7 @@ use std::collections::HashSet;
 use serde::Serialize;
 
 use crate::CoreError;
-use crate::coupling::Integrator;
+use crate::coupling::{Integrator, StiffeningForm};
 use crate::scene::{EffectName, EffectsChoice, IntegratorChoice, Scene};
 use ifem_rkpm::material::Material;
 
@@ -213,8 +213,15 @@ impl Effects {
         });
         if elasticity {
             reasons.push(if deformation {
+                let holding = match scene.time.stiffening_form {
+                    StiffeningForm::Auto => "auto holding: the implicit elastic step".to_string(),
+                    f => format!(
+                        "holding set in the scene: {}",
+                        serde_json::to_value(f).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default()
+                    ),
+                };
                 format!(
-                    "deformation on: Ca = {:.2e}, De/G_s = {:.2e} (max {strain:.2e} > {DEFORMATION_LIMIT}); auto holding: the implicit elastic step",
+                    "deformation on: Ca = {:.2e}, De/G_s = {:.2e} (max {strain:.2e} > {DEFORMATION_LIMIT}); {holding}",
                     n.capillary, n.adhesion_deformation
                 )
             } else {

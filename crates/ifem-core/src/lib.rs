@@ -141,7 +141,7 @@ pub enum CoreError {
         /// The largest element size that fits (µm).
         needed: f64,
     },
-    /// A cell whose stiffened region (or, for the implicit elastic step, whose transfer support)
+    /// A cell whose stiffened region (or, where `B = A`, whose transfer support)
     /// reaches a node of prescribed velocity: the wall would hold the cell, or take its forces.
     #[error(
         "invalid `cells[{cell}]`: cell {cell} is too close to a wall for this mesh: its particle at {} µm {}; keep about {} local element sizes between cell and wall (move the cell or refine the mesh near the wall)",
@@ -289,8 +289,8 @@ pub enum WallReach {
     /// The holdings that stiffen elements (the tie, the element viscosity): the particle
     /// stiffens an element with the wall node, so the wall would hold the whole cell.
     Stiffens,
-    /// The implicit elastic step (`B = A`): the particle interpolates from and spreads onto the
-    /// wall node, so the wall would take part of its force.
+    /// The implicit elastic step and rigid cells at markers (`B = A`): the particle interpolates
+    /// from and spreads onto the wall node, so the wall would take part of its force.
     Spreads,
 }
 

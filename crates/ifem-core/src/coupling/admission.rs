@@ -68,7 +68,7 @@ pub fn support_margin(mesh: &Mesh) -> f64 {
 /// flow, and the blocked flow leaked through the pressure stabilization. A cell needs about 2.6
 /// local element sizes (transfer support 1.6 + one element) of clearance: refine the mesh near
 /// the wall or move the cell. Holdings that leave the operator alone (the implicit elastic
-/// step, `stiffened` false) need only the transfer support clear of the wall, or the wall would
+/// step, rigid cells at markers: `stiffened` false) need only the transfer support clear of the wall, or the wall would
 /// take part of the forces the particles spread (1.6 element sizes).
 pub fn check_clear_of_walls(
     disc: &Discretization,

@@ -218,7 +218,7 @@ impl Simulation {
             FluidCloud::new(&disc.mesh, &disc.dofs.master, &sim.geometry.periodic_axes(), SUPPORT_FACTOR)?;
         let elements = NodeElements::new(&disc.mesh, &disc.dofs.master);
         let implicit = Implicit::resolve(&options, sim.flow.linear_solver().is_direct(), &cells, &disc.mesh)?;
-        let stiffened = !matches!(implicit, Implicit::ImplicitElastic);
+        let stiffened = !matches!(implicit, Implicit::ImplicitElastic | Implicit::RigidCells);
         admission::check_clear_of_walls(disc, &cloud, &cells.positions, &elements, stiffened)?;
         let aggregation = match aggregation {
             Some((morse, cutoff)) => {
