@@ -121,8 +121,8 @@ fn shipped_scenes_parse_and_place_their_cells() {
         n += 1;
     }
     assert_eq!(
-        n, 12,
-        "default (rigid cells), the rouleau with the tie, §3.1 adhered cell and rouleau, 6 cells × 3 rates, 10 cells × 3 rates, one physiological cell, the physiological doublet"
+        n, 13,
+        "default (rigid cells), the rouleau with the tie, §3.1 adhered cell and rouleau, 6 cells × 3 rates, 10 cells × 3 rates, one physiological cell, the physiological doublet and rouleau"
     );
 }
 

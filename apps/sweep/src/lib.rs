@@ -22,7 +22,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result};
 use clap::ValueEnum;
 use ifem_core::checkpoint::Checkpoint;
-use ifem_core::coupling::StiffeningForm;
+use ifem_core::coupling::{SimState, StiffeningForm};
 use ifem_core::output::{plot, write_atomic};
 use ifem_core::run::{Run, Summary};
 use ifem_core::scene::{Scene, StiffnessName};
@@ -92,6 +92,9 @@ pub struct Options {
     pub out: PathBuf,
     /// Overrides every case's end time (s).
     pub end_time: Option<f64>,
+    /// Shear-rate sweep: every case's total strain γ̇·t_end (`None`: the base scene's), the
+    /// averaging from the same fraction of it.
+    pub strain: Option<f64>,
     /// Cases run at once.
     pub jobs: usize,
     /// The sheared box's holding (`None`: markers for the shear rate, the tie for the stiffness).
@@ -100,7 +103,7 @@ pub struct Options {
     pub cells: Cells,
 }
 
-/// One case: its label, its swept value (for the plot) and its scene.
+/// One case: its label, its swept value (for the plot), its scene and where it starts.
 pub struct Case {
     /// Directory and table label.
     pub label: String,
@@ -108,6 +111,8 @@ pub struct Case {
     pub value: f64,
     /// The scene run.
     pub scene: Scene,
+    /// Whether it starts from the settled doublet ([`settle`]) instead of the scene's placements.
+    pub settled: bool,
 }
 
 /// The cases of a sweep.
@@ -125,7 +130,8 @@ pub fn cases(args: &Options) -> Result<Vec<Case>> {
                 let mut s = shear_scene(args.cells, holding)?;
                 at_shear_rate(&mut s, v, holding);
                 s.title = format!("sweep shear rate {v} 1/s");
-                out.push(Case { label: format!("{v}"), value: v, scene: s });
+                let settled = holding == Holding::ImplicitElastic;
+                out.push(Case { label: format!("{v}"), value: v, scene: s, settled });
             }
         }
         Kind::Stiffness => {
@@ -151,7 +157,7 @@ pub fn cases(args: &Options) -> Result<Vec<Case>> {
                 s.cells.stiffness = stiff;
                 s.title = format!("sweep stiffness {name} at 2.5 1/s");
                 // plotted against the shear modulus relative to normal: 5, 1, 0.2
-                out.push(Case { label: name.into(), value: [5.0, 1.0, 0.2][k], scene: s });
+                out.push(Case { label: name.into(), value: [5.0, 1.0, 0.2][k], scene: s, settled: false });
             }
         }
         Kind::Diameter => {
@@ -171,11 +177,19 @@ pub fn cases(args: &Options) -> Result<Vec<Case>> {
                 // keep the wall elements about 1.3 µm wide (the wall-clearance check needs ~2.6 of them)
                 t.core_elements = ((std::f64::consts::PI * d / (4.0 * 1.3)).round() as usize).max(4);
                 s.title = format!("sweep tube diameter {d} µm");
-                out.push(Case { label: format!("{d}"), value: d, scene: s });
+                out.push(Case { label: format!("{d}"), value: d, scene: s, settled: false });
             }
         }
     }
     for c in &mut out {
+        if let Some(g) = args.strain {
+            anyhow::ensure!(args.kind == Kind::ShearRate, "--strain applies to the shear-rate sweep only");
+            anyhow::ensure!(g > 0.0 && g.is_finite(), "--strain must be positive, got {g}");
+            let t = &mut c.scene.time;
+            let end = g / c.scene.flow.shear_rate_per_s;
+            t.average_from_s *= end / t.end_s;
+            t.end_s = end;
+        }
         if let Some(t) = args.end_time {
             anyhow::ensure!(t > 0.0 && t.is_finite(), "--end-time must be positive, got {t}");
             c.scene.time.end_s = t;
@@ -260,21 +274,68 @@ fn at_shear_rate(s: &mut Scene, rate: f64, holding: Holding) {
 /// Largest step of a shear-rate case (s).
 const MAX_DT_S: f64 = 0.05;
 
-/// Runs (or resumes, or reads back) every case in `root/case-<label>/`, `jobs` at a time.
+/// Runs (or resumes, or reads back) every case in `root/case-<label>/`, `jobs` at a time; the
+/// cases that start settled first settle their doublet once in `root/settle/` ([`settle`]).
 pub fn run_cases(cases: &[Case], root: &Path, jobs: usize) -> Result<Vec<Result<Summary>>> {
+    let start = match cases.iter().find(|c| c.settled) {
+        Some(c) => Some(settle(&c.scene, &root.join("settle"))?),
+        None => None,
+    };
     let pool = rayon::ThreadPoolBuilder::new().num_threads(jobs).build()?;
-    Ok(pool
-        .install(|| cases.par_iter().map(|c| run_case(c, &root.join(format!("case-{}", c.label)))).collect()))
+    Ok(pool.install(|| {
+        cases
+            .par_iter()
+            .map(|c| {
+                let start = if c.settled { start.as_ref() } else { None };
+                run_case(c, &root.join(format!("case-{}", c.label)), start)
+            })
+            .collect()
+    }))
 }
 
-/// Runs (or resumes, or reads back) one case in `dir`.
-fn run_case(case: &Case, dir: &Path) -> Result<Summary> {
+/// Length (s) and step (s) of the settling run: the coarse-grained well pulls the rims and
+/// faces together on a time scale µ/(2β D_e) ≈ 15 µs in plasma, and the zipping faces over
+/// ~4 ms (measured on the doublet at 250 1/s: E_ad −112 → −220 aJ in the first 5 strain
+/// units); at the low rates' steps (20 ms at 0.5 1/s) the implicit step's Newton iteration
+/// fails on that attraction and the step is split down to ~20 µs (measured: the first step's
+/// residual 733 µm, 408 GMRES iterations per Newton iteration). Settled once at 40 µs steps,
+/// every deforming case starts from the zipped doublet.
+const SETTLE: (f64, f64) = (5.0e-3, 4.0e-5);
+
+/// Settles the doublet of `scene` (at its own shear rate, for [`SETTLE`]: a strain of
+/// 0.0025 at 0.5 1/s) in `dir` (resumed or read back like a case) and returns its final state.
+pub fn settle(scene: &Scene, dir: &Path) -> Result<SimState> {
+    let mut s = scene.clone();
+    (s.time.end_s, s.time.dt_s) = SETTLE;
+    s.time.average_from_s = 0.5 * SETTLE.0;
+    s.time.elastic_preconditioner = false;
+    s.title = format!("settling the doublet ({} s at {} s steps)", SETTLE.0, SETTLE.1);
+    let case = Case { label: "settle".into(), value: s.flow.shear_rate_per_s, scene: s, settled: false };
+    run_case(&case, dir, None)?;
+    Ok(Checkpoint::read(dir)?.sim)
+}
+
+/// Runs (or resumes, or reads back) one case in `dir`; a fresh one from `start` (a settled
+/// state, its time, counters and velocities reset) when given.
+fn run_case(case: &Case, dir: &Path, start: Option<&SimState>) -> Result<Summary> {
     let mut run = match Checkpoint::read(dir) {
         Ok(ck) if ck.scene == case.scene => Run::resume(dir, None)?,
         _ => {
             // no checkpoint, or one of another scene: start afresh
             let _ = std::fs::remove_file(dir.join(ifem_core::checkpoint::FILE_NAME));
-            Run::new(case.scene.clone(), Some(dir.to_path_buf()), &Default::default())?
+            let mut run = Run::new(case.scene.clone(), Some(dir.to_path_buf()), &Default::default())?;
+            if let Some(s) = start {
+                let fresh = run.sim.state();
+                run.sim.restore(&SimState {
+                    time: 0.0,
+                    steps: 0,
+                    counters: fresh.counters,
+                    breakdown: fresh.breakdown,
+                    particle_velocities: None,
+                    ..s.clone()
+                })?;
+            }
+            run
         }
     };
     let resumed = run.sim.steps;
@@ -476,6 +537,7 @@ mod tests {
             values: None,
             out: PathBuf::from("unused"),
             end_time: None,
+            strain: None,
             jobs: 1,
             holding,
             cells,
@@ -503,5 +565,13 @@ mod tests {
         // the printed cells keep their scenes
         let printed = cases(&options(Cells::Printed, None)).unwrap();
         assert!(printed.iter().all(|c| c.scene.cells.stiffness == StiffnessName::Normal));
+        // --strain sets every case's total strain, its averaging window in proportion
+        let short = cases(&Options { strain: Some(3.0), ..options(Cells::Physiological, None) }).unwrap();
+        for c in &short {
+            let t = &c.scene.time;
+            assert!(
+                (t.end_s * c.value - 3.0).abs() < 1e-9 && (t.average_from_s * c.value - 0.6).abs() < 1e-9
+            );
+        }
     }
 }

@@ -39,6 +39,10 @@ struct Args {
     /// Overrides every case's end time (s).
     #[arg(long)]
     end_time: Option<f64>,
+    /// Shear-rate sweep: every case's total strain (default: the base scene's, 5.04 for the
+    /// printed cells, 5 for the physiological doublet); averaging from the same fraction.
+    #[arg(long)]
+    strain: Option<f64>,
     /// Cases run at once.
     #[arg(long, default_value_t = 2)]
     jobs: usize,
@@ -60,6 +64,7 @@ fn main() -> ExitCode {
         values: a.values,
         out: a.out,
         end_time: a.end_time,
+        strain: a.strain,
         jobs: a.jobs,
         holding: a.holding,
         cells: a.cells,
