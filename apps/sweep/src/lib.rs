@@ -97,7 +97,7 @@ pub struct Options {
     pub strain: Option<f64>,
     /// Cases run at once.
     pub jobs: usize,
-    /// The sheared box's holding (`None`: markers for the shear rate, the tie for the stiffness).
+    /// The sheared box's holding (`None`: [`default_holding`]).
     pub holding: Option<Holding>,
     /// The cells (the shear-rate sweep; the others take the printed cells).
     pub cells: Cells,
@@ -131,6 +131,9 @@ pub fn cases(args: &Options) -> Result<Vec<Case>> {
                 at_shear_rate(&mut s, v, holding);
                 s.title = format!("sweep shear rate {v} 1/s");
                 let settled = holding == Holding::ImplicitElastic;
+                if settled {
+                    s.title.push_str(&settled_from());
+                }
                 out.push(Case { label: format!("{v}"), value: v, scene: s, settled });
             }
         }
@@ -181,10 +184,13 @@ pub fn cases(args: &Options) -> Result<Vec<Case>> {
             }
         }
     }
+    if let Some(g) = args.strain {
+        anyhow::ensure!(args.kind == Kind::ShearRate, "--strain applies to the shear-rate sweep only");
+        anyhow::ensure!(g > 0.0 && g.is_finite(), "--strain must be positive, got {g}");
+        anyhow::ensure!(args.end_time.is_none(), "--strain and --end-time: give one of them");
+    }
     for c in &mut out {
         if let Some(g) = args.strain {
-            anyhow::ensure!(args.kind == Kind::ShearRate, "--strain applies to the shear-rate sweep only");
-            anyhow::ensure!(g > 0.0 && g.is_finite(), "--strain must be positive, got {g}");
             let t = &mut c.scene.time;
             let end = g / c.scene.flow.shear_rate_per_s;
             t.average_from_s *= end / t.end_s;
@@ -274,49 +280,75 @@ fn at_shear_rate(s: &mut Scene, rate: f64, holding: Holding) {
 /// Largest step of a shear-rate case (s).
 const MAX_DT_S: f64 = 0.05;
 
-/// Runs (or resumes, or reads back) every case in `root/case-<label>/`, `jobs` at a time; the
-/// cases that start settled first settle their doublet once in `root/settle/` ([`settle`]).
+/// Runs (or resumes, or reads back) every case in `root/case-<label>/`, `jobs` at a time. Cases
+/// that start settled and have no checkpoint of their own start from the doublet settled once
+/// in `root/settle/` ([`settle`]).
 pub fn run_cases(cases: &[Case], root: &Path, jobs: usize) -> Result<Vec<Result<Summary>>> {
-    let start = match cases.iter().find(|c| c.settled) {
-        Some(c) => Some(settle(&c.scene, &root.join("settle"))?),
-        None => None,
-    };
+    let dir = |c: &Case| root.join(format!("case-{}", c.label));
+    let fresh = |c: &Case| !Checkpoint::read(&dir(c)).is_ok_and(|ck| ck.scene == c.scene);
     let pool = rayon::ThreadPoolBuilder::new().num_threads(jobs).build()?;
+    let start = if cases.iter().any(|c| c.settled && fresh(c)) {
+        let d = root.join("settle");
+        Some(
+            pool.install(|| settle(&d))
+                .with_context(|| format!("settling the doublet in {}", d.display()))?,
+        )
+    } else {
+        None
+    };
     Ok(pool.install(|| {
         cases
             .par_iter()
-            .map(|c| {
-                let start = if c.settled { start.as_ref() } else { None };
-                run_case(c, &root.join(format!("case-{}", c.label)), start)
-            })
+            .map(|c| run_case(c, &dir(c), if c.settled { start.as_ref() } else { None }))
             .collect()
     }))
 }
 
-/// Length (s) and step (s) of the settling run: the coarse-grained well pulls the rims and
-/// faces together on a time scale µ/(2β D_e) ≈ 15 µs in plasma, and the zipping faces over
-/// ~4 ms (measured on the doublet at 250 1/s: E_ad −112 → −220 aJ in the first 5 strain
-/// units); at the low rates' steps (20 ms at 0.5 1/s) the implicit step's Newton iteration
-/// fails on that attraction and the step is split down to ~20 µs (measured: the first step's
-/// residual 733 µm, 408 GMRES iterations per Newton iteration). Settled once at 40 µs steps,
-/// every deforming case starts from the zipped doublet.
-const SETTLE: (f64, f64) = (5.0e-3, 4.0e-5);
+/// Length (s), step (s) and shear rate (1/s) of the settling run. The coarse-grained well pulls
+/// the rims together on a time scale µ/(2β D_e) ≈ 15 µs in plasma and zips the faces up over
+/// a few ms (measured in this run: E_ad −83 aJ at 0.4 ms, −154 at 1.6, −190 at 2.8, −202 at
+/// 5 ms; the longer doublet runs end near −220). At the low rates' steps (20 ms at 0.5 1/s)
+/// the implicit step's Newton iteration fails on that attraction and splits the step down to
+/// ~20 µs (measured: the first step's residual 733 µm, GMRES at its 408 cap). Settled once at
+/// 40 µs steps (5 1/s: a strain of 0.025), every deforming case starts from the zipped doublet.
+pub const SETTLE: (f64, f64, f64) = (5.0e-3, 4.0e-5, 5.0);
 
-/// Settles the doublet of `scene` (at its own shear rate, for [`SETTLE`]: a strain of
-/// 0.0025 at 0.5 1/s) in `dir` (resumed or read back like a case) and returns its final state.
-pub fn settle(scene: &Scene, dir: &Path) -> Result<SimState> {
-    let mut s = scene.clone();
-    (s.time.end_s, s.time.dt_s) = SETTLE;
+/// What the settled cases' titles say of their start (so that another settling is another scene).
+fn settled_from() -> String {
+    format!(" (from the doublet settled {} s at {} 1/s)", SETTLE.0, SETTLE.2)
+}
+
+/// Settles the physiological doublet ([`SETTLE`]) in `dir`, resumed or read back like a case,
+/// and returns its final state.
+pub fn settle(dir: &Path) -> Result<SimState> {
+    let mut s = shear_scene(Cells::Physiological, Holding::ImplicitElastic)?;
+    at_shear_rate(&mut s, SETTLE.2, Holding::ImplicitElastic);
+    (s.time.end_s, s.time.dt_s) = (SETTLE.0, SETTLE.1);
     s.time.average_from_s = 0.5 * SETTLE.0;
-    s.time.elastic_preconditioner = false;
-    s.title = format!("settling the doublet ({} s at {} s steps)", SETTLE.0, SETTLE.1);
-    let case = Case { label: "settle".into(), value: s.flow.shear_rate_per_s, scene: s, settled: false };
+    s.title = format!("settling the doublet ({} s at {} s steps, {} 1/s)", SETTLE.0, SETTLE.1, SETTLE.2);
+    let case = Case { label: "settle".into(), value: SETTLE.2, scene: s, settled: false };
     run_case(&case, dir, None)?;
     Ok(Checkpoint::read(dir)?.sim)
 }
 
-/// Runs (or resumes, or reads back) one case in `dir`; a fresh one from `start` (a settled
-/// state, its time, counters and velocities reset) when given.
+/// Starts a fresh `run` from the settled state `s`: its positions, multipliers and fluid warm
+/// start, with the time, the step count, the counters and the predictor's velocities of a fresh
+/// run. The volume and area references stay the placements' (the settling's drift counts).
+pub fn start_from(run: &mut Run, s: &SimState) -> Result<()> {
+    let fresh = run.sim.state();
+    run.sim.restore(&SimState {
+        time: 0.0,
+        steps: 0,
+        counters: fresh.counters,
+        breakdown: fresh.breakdown,
+        particle_velocities: None,
+        ..s.clone()
+    })?;
+    Ok(())
+}
+
+/// Runs (or resumes, or reads back) one case in `dir`; a fresh one from `start` when given
+/// ([`start_from`]).
 fn run_case(case: &Case, dir: &Path, start: Option<&SimState>) -> Result<Summary> {
     let mut run = match Checkpoint::read(dir) {
         Ok(ck) if ck.scene == case.scene => Run::resume(dir, None)?,
@@ -325,15 +357,7 @@ fn run_case(case: &Case, dir: &Path, start: Option<&SimState>) -> Result<Summary
             let _ = std::fs::remove_file(dir.join(ifem_core::checkpoint::FILE_NAME));
             let mut run = Run::new(case.scene.clone(), Some(dir.to_path_buf()), &Default::default())?;
             if let Some(s) = start {
-                let fresh = run.sim.state();
-                run.sim.restore(&SimState {
-                    time: 0.0,
-                    steps: 0,
-                    counters: fresh.counters,
-                    breakdown: fresh.breakdown,
-                    particle_velocities: None,
-                    ..s.clone()
-                })?;
+                start_from(&mut run, s)?;
             }
             run
         }
@@ -560,8 +584,11 @@ mod tests {
             assert!((s.time.dt_s * c.value - 0.01).abs() < 1e-12, "{}", s.time.dt_s);
             assert!((s.time.end_s * c.value - 5.0).abs() < 1e-9, "{}", s.time.end_s);
         }
+        assert!(all.iter().all(|c| c.settled && c.scene.title.contains(&settled_from())));
         let rigid = cases(&options(Cells::Physiological, Some(Holding::Markers))).unwrap();
-        assert!(rigid.iter().all(|c| c.scene.time.stiffening_form == StiffeningForm::RigidCells));
+        assert!(
+            rigid.iter().all(|c| c.scene.time.stiffening_form == StiffeningForm::RigidCells && !c.settled)
+        );
         // the printed cells keep their scenes
         let printed = cases(&options(Cells::Printed, None)).unwrap();
         assert!(printed.iter().all(|c| c.scene.cells.stiffness == StiffnessName::Normal));
@@ -573,5 +600,36 @@ mod tests {
                 (t.end_s * c.value - 3.0).abs() < 1e-9 && (t.average_from_s * c.value - 0.6).abs() < 1e-9
             );
         }
+    }
+
+    /// A small box with one physiological cell (400 particles) at `rate`.
+    fn small(rate: f64) -> Scene {
+        Scene::from_toml(&format!(
+            "[domain]\nsize_um = [24.0, 20.0, 12.0]\nelements = [16, 14, 8]\nband_ratio = 1.0\n\
+             [flow]\nshear_rate_per_s = {rate}\nviscosity_pa_s = 1.2e-3\n[time]\ndt_s = 1e-3\nend_s = 0.01\n\
+             [cells]\nstiffness = \"physiological\"\nnodes = 400\n\
+             [[cells.place]]\ncenter_um = [12.0, 1.0, 0.0]\naxis = [0.0, 0.0, 1.0]"
+        ))
+        .unwrap()
+    }
+
+    #[test]
+    fn a_case_started_settled_takes_the_positions_and_a_fresh_clock() {
+        let mut settling = Run::new(small(50.0), None, &Default::default()).unwrap();
+        let placed = settling.sim.state();
+        settling.step().unwrap();
+        settling.step().unwrap();
+        let settled = settling.sim.state();
+        assert_ne!(settled.positions, placed.positions, "two steps at 50 1/s move the cell");
+        let mut case = Run::new(small(10.0), None, &Default::default()).unwrap();
+        let fresh = case.sim.state();
+        start_from(&mut case, &settled).unwrap();
+        let s = case.sim.state();
+        assert_eq!(s.positions, settled.positions);
+        assert_eq!(s.multipliers, settled.multipliers);
+        assert_eq!((s.time, s.steps, s.counters), (0.0, 0, fresh.counters));
+        assert!(s.particle_velocities.is_none());
+        let t = case.step().unwrap().time;
+        assert!((t - 1e-3).abs() < 1e-15 && case.sim.steps == 1, "t = {t}");
     }
 }

@@ -39,15 +39,16 @@ struct Args {
     /// Overrides every case's end time (s).
     #[arg(long)]
     end_time: Option<f64>,
-    /// Shear-rate sweep: every case's total strain (default: the base scene's, 5.04 for the
-    /// printed cells, 5 for the physiological doublet); averaging from the same fraction.
+    /// Shear-rate sweep: every case's total strain (default: the base scene's: 5.04 for the
+    /// printed cells at markers, 4.8 with the tie, 5 for the physiological doublet); averaging
+    /// from the same fraction of it. Not with --end-time.
     #[arg(long)]
     strain: Option<f64>,
     /// Cases run at once.
     #[arg(long, default_value_t = 2)]
     jobs: usize,
-    /// How the sheared box's cells are held (default: markers for the shear rate, the tie for
-    /// the stiffness).
+    /// How the sheared box's cells are held (default: for the shear rate markers with the
+    /// printed cells, implicit-elastic with the physiological ones; the tie for the stiffness).
     #[arg(long)]
     holding: Option<Holding>,
     /// The cells of the shear-rate sweep: the paper's printed ones (default) or the

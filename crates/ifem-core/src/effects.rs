@@ -215,10 +215,10 @@ impl Effects {
             reasons.push(if deformation {
                 let holding = match scene.time.stiffening_form {
                     StiffeningForm::Auto => "auto holding: the implicit elastic step".to_string(),
-                    f => format!(
-                        "holding set in the scene: {}",
-                        serde_json::to_value(f).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default()
-                    ),
+                    StiffeningForm::RigidCells => {
+                        "but the scene holds the cells rigid (rigid-cells): they keep their shape".to_string()
+                    }
+                    f => format!("holding set in the scene: {}", f.name()),
                 };
                 format!(
                     "deformation on: Ca = {:.2e}, De/G_s = {:.2e} (max {strain:.2e} > {DEFORMATION_LIMIT}); {holding}",

@@ -6,8 +6,8 @@
 use std::sync::Arc;
 
 use ifem_core::cells::{CellModel, CellSpec, Placement};
-use ifem_core::coupling::{Integrator, ShearBox, Simulation, StepOptions};
-use ifem_core::{CoreError, Divergence};
+use ifem_core::coupling::{Integrator, ShearBox, Simulation, StepOptions, StiffeningForm};
+use ifem_core::{CoreError, Divergence, WallReach};
 use ifem_fluid::SolverOptions;
 use ifem_rkpm::cell::{EvansFung, MembraneParams};
 use ifem_rkpm::material::{MooneyRivlin, Stiffness};
@@ -418,10 +418,23 @@ fn admission_errors_are_typed() {
     let near = vec![Placement::new([12.0, 5.0, 0.0], [0.0, 1.0, 0.0]).unwrap()];
     let cells = spec(&model, MooneyRivlin::preset(Stiffness::Normal), near);
     match sim(1.0, Some(cells), None, StepOptions::default()) {
-        Err(CoreError::TooCloseToWall { cell, wall_node, .. }) => {
-            assert_eq!(cell, 0);
+        Err(CoreError::TooCloseToWall { cell, wall_node, reach, .. }) => {
+            assert_eq!((cell, reach), (0, WallReach::Stiffens));
             assert_eq!(wall_node[1].abs(), 0.5 * BOX[1], "the node is on a wall: {wall_node:?}");
         }
+        other => panic!("expected TooCloseToWall, got {:?}", other.err()),
+    }
+    // held rigid at markers (the operator not stiffened) the disc needs only its transfer
+    // support (1.6 elements, 2.1 µm) clear of the wall: there it is refused for that reason,
+    // 0.8 µm lower (face 2.5 µm under the wall) it is admitted
+    let rigid = StepOptions { form: StiffeningForm::RigidCells, ..StepOptions::default() };
+    let at = |y: f64| {
+        let p = vec![Placement::new([12.0, y, 0.0], [0.0, 1.0, 0.0]).unwrap()];
+        spec(&model, MooneyRivlin::preset(Stiffness::Normal), p)
+    };
+    assert!(sim(1.0, Some(at(4.2)), None, rigid).is_ok());
+    match sim(1.0, Some(at(5.0)), None, rigid) {
+        Err(CoreError::TooCloseToWall { reach, .. }) => assert_eq!(reach, WallReach::Spreads),
         other => panic!("expected TooCloseToWall, got {:?}", other.err()),
     }
 }

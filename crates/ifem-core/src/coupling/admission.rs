@@ -76,6 +76,7 @@ pub fn check_clear_of_walls(
     cells: &[Vec<Point3<f64>>],
     elements: &NodeElements,
     stiffened: bool,
+    geometry: &Geometry,
 ) -> Result<(), CoreError> {
     let held = |n: usize| (0..3).all(|c| matches!(disc.dofs.dof(n, c), Dof::Fixed(_)));
     let reach = if stiffened { WallReach::Stiffens } else { WallReach::Spreads };
@@ -89,7 +90,7 @@ pub fn check_clear_of_walls(
                     .flat_map(|&e| disc.mesh.element(e).iter().copied())
                     .find(|&n| held(n))
             } else {
-                // the columns of W are masters; a held node is its own master (walls are not periodic)
+                // the columns of W are master nodes; a periodic image's values are its master's
                 let r = t.w.indptr().outer_inds_sz(i);
                 t.w.indices()[r].iter().copied().find(|&n| held(n))
             };
@@ -97,7 +98,10 @@ pub fn check_clear_of_walls(
                 return Err(CoreError::TooCloseToWall {
                     cell: c,
                     particle: [p.x, p.y, p.z],
-                    wall_node: disc.mesh.nodes[n],
+                    wall_node: {
+                        let q = Vector3::from(disc.mesh.nodes[n]);
+                        (p.coords + geometry.minimum_image(q - p.coords)).into()
+                    },
                     reach,
                 });
             }

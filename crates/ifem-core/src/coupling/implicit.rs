@@ -63,6 +63,12 @@ impl Implicit {
         }
     }
 
+    /// Whether the form stiffens the fluid elements around the cells (the tie, the element
+    /// viscosity); the others leave `B = A`.
+    pub fn stiffens_elements(&self) -> bool {
+        matches!(self, Implicit::RigidTie { .. } | Implicit::ElementViscosity { .. })
+    }
+
     /// Resolves the form asked for in `options` with a direct (`direct`) or iterative fluid
     /// solver on `mesh`, for `cells`.
     pub fn resolve(

@@ -218,8 +218,8 @@ impl Simulation {
             FluidCloud::new(&disc.mesh, &disc.dofs.master, &sim.geometry.periodic_axes(), SUPPORT_FACTOR)?;
         let elements = NodeElements::new(&disc.mesh, &disc.dofs.master);
         let implicit = Implicit::resolve(&options, sim.flow.linear_solver().is_direct(), &cells, &disc.mesh)?;
-        let stiffened = !matches!(implicit, Implicit::ImplicitElastic | Implicit::RigidCells);
-        admission::check_clear_of_walls(disc, &cloud, &cells.positions, &elements, stiffened)?;
+        let stiffened = implicit.stiffens_elements();
+        admission::check_clear_of_walls(disc, &cloud, &cells.positions, &elements, stiffened, &sim.geometry)?;
         let aggregation = match aggregation {
             Some((morse, cutoff)) => {
                 let periodicity = sim.geometry.aggregation_periodicity();

@@ -46,6 +46,19 @@ pub enum StiffeningForm {
     ImplicitElastic,
 }
 
+impl StiffeningForm {
+    /// The scene's name of the form (`time.stiffening_form`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Auto => "auto",
+            Self::RigidTie => "rigid-tie",
+            Self::ElementViscosity => "element-viscosity",
+            Self::RigidCells => "rigid-cells",
+            Self::ImplicitElastic => "implicit-elastic",
+        }
+    }
+}
+
 /// Options of the coupled step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StepOptions {
