@@ -28,6 +28,10 @@ use ifem_core::run::{Run, Summary};
 use ifem_core::scene::{Scene, StiffnessName};
 use rayon::prelude::*;
 
+mod settle;
+use settle::settled_from;
+pub use settle::{SETTLE, settle, start_from};
+
 const SHEAR_SCENE: &str = include_str!("../../shear-app/scenes/default.toml");
 const TIE_SCENE: &str = include_str!("../../shear-app/scenes/rouleau-tie.toml");
 const TUBE_SCENE: &str = include_str!("../../tube-app/scenes/default.toml");
@@ -304,49 +308,6 @@ pub fn run_cases(cases: &[Case], root: &Path, jobs: usize) -> Result<Vec<Result<
     }))
 }
 
-/// Length (s), step (s) and shear rate (1/s) of the settling run. The coarse-grained well pulls
-/// the rims together on a time scale µ/(2β D_e) ≈ 15 µs in plasma and zips the faces up over
-/// a few ms (measured in this run: E_ad −83 aJ at 0.4 ms, −154 at 1.6, −190 at 2.8, −202 at
-/// 5 ms; the longer doublet runs end near −220). At the low rates' steps (20 ms at 0.5 1/s)
-/// the implicit step's Newton iteration fails on that attraction and splits the step down to
-/// ~20 µs (measured: the first step's residual 733 µm, GMRES at its 408 cap). Settled once at
-/// 40 µs steps (5 1/s: a strain of 0.025), every deforming case starts from the zipped doublet.
-pub const SETTLE: (f64, f64, f64) = (5.0e-3, 4.0e-5, 5.0);
-
-/// What the settled cases' titles say of their start (so that another settling is another scene).
-fn settled_from() -> String {
-    format!(" (from the doublet settled {} s at {} 1/s)", SETTLE.0, SETTLE.2)
-}
-
-/// Settles the physiological doublet ([`SETTLE`]) in `dir`, resumed or read back like a case,
-/// and returns its final state.
-pub fn settle(dir: &Path) -> Result<SimState> {
-    let mut s = shear_scene(Cells::Physiological, Holding::ImplicitElastic)?;
-    at_shear_rate(&mut s, SETTLE.2, Holding::ImplicitElastic);
-    (s.time.end_s, s.time.dt_s) = (SETTLE.0, SETTLE.1);
-    s.time.average_from_s = 0.5 * SETTLE.0;
-    s.title = format!("settling the doublet ({} s at {} s steps, {} 1/s)", SETTLE.0, SETTLE.1, SETTLE.2);
-    let case = Case { label: "settle".into(), value: SETTLE.2, scene: s, settled: false };
-    run_case(&case, dir, None)?;
-    Ok(Checkpoint::read(dir)?.sim)
-}
-
-/// Starts a fresh `run` from the settled state `s`: its positions, multipliers and fluid warm
-/// start, with the time, the step count, the counters and the predictor's velocities of a fresh
-/// run. The volume and area references stay the placements' (the settling's drift counts).
-pub fn start_from(run: &mut Run, s: &SimState) -> Result<()> {
-    let fresh = run.sim.state();
-    run.sim.restore(&SimState {
-        time: 0.0,
-        steps: 0,
-        counters: fresh.counters,
-        breakdown: fresh.breakdown,
-        particle_velocities: None,
-        ..s.clone()
-    })?;
-    Ok(())
-}
-
 /// Runs (or resumes, or reads back) one case in `dir`; a fresh one from `start` when given
 /// ([`start_from`]).
 fn run_case(case: &Case, dir: &Path, start: Option<&SimState>) -> Result<Summary> {
@@ -552,84 +513,4 @@ pub fn figure(kind: Kind, base: &str, points: &[Point]) -> plot::Figure {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn options(cells: Cells, holding: Option<Holding>) -> Options {
-        Options {
-            kind: Kind::ShearRate,
-            values: None,
-            out: PathBuf::from("unused"),
-            end_time: None,
-            strain: None,
-            jobs: 1,
-            holding,
-            cells,
-        }
-    }
-
-    #[test]
-    fn physiological_cases_are_the_doublet_in_plasma_at_equal_strain_per_step() {
-        let all = cases(&options(Cells::Physiological, None)).unwrap();
-        let rates: Vec<f64> = all.iter().map(|c| c.value).collect();
-        assert_eq!(rates, [0.5, 1.6, 5.0, 16.0, 50.0]);
-        for c in &all {
-            let s = &c.scene;
-            assert_eq!(s.cells.stiffness, StiffnessName::Physiological);
-            assert_eq!(s.time.stiffening_form, StiffeningForm::ImplicitElastic);
-            assert_eq!(s.flow.viscosity_pa_s, PLASMA_PA_S);
-            assert_eq!(s.cells.rouleau[0].spacing_um, SWEEP_DOUBLET_SPACING_UM);
-            assert!(s.aggregation.is_some());
-            // the shipped scene's strain per step (0.01) and total strain (5)
-            assert!((s.time.dt_s * c.value - 0.01).abs() < 1e-12, "{}", s.time.dt_s);
-            assert!((s.time.end_s * c.value - 5.0).abs() < 1e-9, "{}", s.time.end_s);
-        }
-        assert!(all.iter().all(|c| c.settled && c.scene.title.contains(&settled_from())));
-        let rigid = cases(&options(Cells::Physiological, Some(Holding::Markers))).unwrap();
-        assert!(
-            rigid.iter().all(|c| c.scene.time.stiffening_form == StiffeningForm::RigidCells && !c.settled)
-        );
-        // the printed cells keep their scenes
-        let printed = cases(&options(Cells::Printed, None)).unwrap();
-        assert!(printed.iter().all(|c| c.scene.cells.stiffness == StiffnessName::Normal));
-        // --strain sets every case's total strain, its averaging window in proportion
-        let short = cases(&Options { strain: Some(3.0), ..options(Cells::Physiological, None) }).unwrap();
-        for c in &short {
-            let t = &c.scene.time;
-            assert!(
-                (t.end_s * c.value - 3.0).abs() < 1e-9 && (t.average_from_s * c.value - 0.6).abs() < 1e-9
-            );
-        }
-    }
-
-    /// A small box with one physiological cell (400 particles) at `rate`.
-    fn small(rate: f64) -> Scene {
-        Scene::from_toml(&format!(
-            "[domain]\nsize_um = [24.0, 20.0, 12.0]\nelements = [16, 14, 8]\nband_ratio = 1.0\n\
-             [flow]\nshear_rate_per_s = {rate}\nviscosity_pa_s = 1.2e-3\n[time]\ndt_s = 1e-3\nend_s = 0.01\n\
-             [cells]\nstiffness = \"physiological\"\nnodes = 400\n\
-             [[cells.place]]\ncenter_um = [12.0, 1.0, 0.0]\naxis = [0.0, 0.0, 1.0]"
-        ))
-        .unwrap()
-    }
-
-    #[test]
-    fn a_case_started_settled_takes_the_positions_and_a_fresh_clock() {
-        let mut settling = Run::new(small(50.0), None, &Default::default()).unwrap();
-        let placed = settling.sim.state();
-        settling.step().unwrap();
-        settling.step().unwrap();
-        let settled = settling.sim.state();
-        assert_ne!(settled.positions, placed.positions, "two steps at 50 1/s move the cell");
-        let mut case = Run::new(small(10.0), None, &Default::default()).unwrap();
-        let fresh = case.sim.state();
-        start_from(&mut case, &settled).unwrap();
-        let s = case.sim.state();
-        assert_eq!(s.positions, settled.positions);
-        assert_eq!(s.multipliers, settled.multipliers);
-        assert_eq!((s.time, s.steps, s.counters), (0.0, 0, fresh.counters));
-        assert!(s.particle_velocities.is_none());
-        let t = case.step().unwrap().time;
-        assert!((t - 1e-3).abs() < 1e-15 && case.sim.steps == 1, "t = {t}");
-    }
-}
+mod tests;

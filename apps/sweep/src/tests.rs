@@ -1,0 +1,77 @@
+//! The sweep's cases and the settled start.
+
+use super::*;
+
+fn options(cells: Cells, holding: Option<Holding>) -> Options {
+    Options {
+        kind: Kind::ShearRate,
+        values: None,
+        out: PathBuf::from("unused"),
+        end_time: None,
+        strain: None,
+        jobs: 1,
+        holding,
+        cells,
+    }
+}
+
+#[test]
+fn physiological_cases_are_the_doublet_in_plasma_at_equal_strain_per_step() {
+    let all = cases(&options(Cells::Physiological, None)).unwrap();
+    let rates: Vec<f64> = all.iter().map(|c| c.value).collect();
+    assert_eq!(rates, [0.5, 1.6, 5.0, 16.0, 50.0]);
+    for c in &all {
+        let s = &c.scene;
+        assert_eq!(s.cells.stiffness, StiffnessName::Physiological);
+        assert_eq!(s.time.stiffening_form, StiffeningForm::ImplicitElastic);
+        assert_eq!(s.flow.viscosity_pa_s, PLASMA_PA_S);
+        assert_eq!(s.cells.rouleau[0].spacing_um, SWEEP_DOUBLET_SPACING_UM);
+        assert!(s.aggregation.is_some());
+        // the shipped scene's strain per step (0.01) and total strain (5)
+        assert!((s.time.dt_s * c.value - 0.01).abs() < 1e-12, "{}", s.time.dt_s);
+        assert!((s.time.end_s * c.value - 5.0).abs() < 1e-9, "{}", s.time.end_s);
+    }
+    assert!(all.iter().all(|c| c.settled && c.scene.title.contains(&settled_from())));
+    let rigid = cases(&options(Cells::Physiological, Some(Holding::Markers))).unwrap();
+    assert!(rigid.iter().all(|c| c.scene.time.stiffening_form == StiffeningForm::RigidCells && !c.settled));
+    // the printed cells keep their scenes
+    let printed = cases(&options(Cells::Printed, None)).unwrap();
+    assert!(printed.iter().all(|c| c.scene.cells.stiffness == StiffnessName::Normal));
+    // --strain sets every case's total strain, its averaging window in proportion
+    let short = cases(&Options { strain: Some(3.0), ..options(Cells::Physiological, None) }).unwrap();
+    for c in &short {
+        let t = &c.scene.time;
+        assert!((t.end_s * c.value - 3.0).abs() < 1e-9 && (t.average_from_s * c.value - 0.6).abs() < 1e-9);
+    }
+}
+
+/// A small box with one physiological cell (400 particles) at `rate`.
+fn small(rate: f64) -> Scene {
+    Scene::from_toml(&format!(
+        "[domain]\nsize_um = [24.0, 20.0, 12.0]\nelements = [16, 14, 8]\nband_ratio = 1.0\n\
+         [flow]\nshear_rate_per_s = {rate}\nviscosity_pa_s = 1.2e-3\n[time]\ndt_s = 1e-3\nend_s = 0.01\n\
+         [cells]\nstiffness = \"physiological\"\nnodes = 400\n\
+         [[cells.place]]\ncenter_um = [12.0, 1.0, 0.0]\naxis = [0.0, 0.0, 1.0]"
+    ))
+    .unwrap()
+}
+
+#[test]
+fn a_case_started_settled_takes_the_positions_and_a_fresh_clock() {
+    let mut settling = Run::new(small(50.0), None, &Default::default()).unwrap();
+    let placed = settling.sim.state();
+    settling.step().unwrap();
+    settling.step().unwrap();
+    let settled = settling.sim.state();
+    assert_ne!(settled.positions, placed.positions, "two steps at 50 1/s move the cell");
+    let mut case = Run::new(small(10.0), None, &Default::default()).unwrap();
+    let fresh = case.sim.state();
+    start_from(&mut case, &settled).unwrap();
+    let s = case.sim.state();
+    assert_eq!(s.positions, settled.positions);
+    assert_eq!(s.multipliers, settled.multipliers);
+    assert_eq!((s.time, s.steps, s.counters), (0.0, 0, fresh.counters));
+    assert!(s.particle_velocities.is_none());
+    let t = case.step().unwrap().time;
+    assert!((t - 1e-3).abs() < 1e-15 && case.sim.steps == 1, "t = {t}");
+}
