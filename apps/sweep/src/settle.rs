@@ -31,6 +31,8 @@ pub fn settle(dir: &Path) -> Result<SimState> {
     at_shear_rate(&mut s, SETTLE.2, Holding::ImplicitElastic);
     (s.time.end_s, s.time.dt_s) = (SETTLE.0, SETTLE.1);
     s.time.average_from_s = 0.5 * SETTLE.0;
+    // small steps: the preconditioner would not pay (README, the implicit elastic step)
+    s.time.elastic_preconditioner = false;
     s.title = format!("settling the doublet ({} s at {} s steps, {} 1/s)", SETTLE.0, SETTLE.1, SETTLE.2);
     let case = Case { label: "settle".into(), value: SETTLE.2, scene: s, settled: false };
     run_case(&case, dir, None)?;
