@@ -99,6 +99,9 @@ pub struct Options {
     /// Shear-rate sweep: every case's total strain γ̇·t_end (`None`: the base scene's), the
     /// averaging from the same fraction of it.
     pub strain: Option<f64>,
+    /// Every case's time step times this (`None`: 1), for the time-step uncertainty of a
+    /// sweep's values.
+    pub dt_factor: Option<f64>,
     /// Cases run at once.
     pub jobs: usize,
     /// The sheared box's holding (`None`: [`default_holding`]).
@@ -193,12 +196,19 @@ pub fn cases(args: &Options) -> Result<Vec<Case>> {
         anyhow::ensure!(g > 0.0 && g.is_finite(), "--strain must be positive, got {g}");
         anyhow::ensure!(args.end_time.is_none(), "--strain and --end-time: give one of them");
     }
+    if let Some(f) = args.dt_factor {
+        anyhow::ensure!(f > 0.0 && f.is_finite(), "--dt-factor must be positive, got {f}");
+    }
     for c in &mut out {
         if let Some(g) = args.strain {
             let t = &mut c.scene.time;
             let end = g / c.scene.flow.shear_rate_per_s;
             t.average_from_s *= end / t.end_s;
             t.end_s = end;
+        }
+        if let Some(f) = args.dt_factor {
+            c.scene.time.dt_s *= f;
+            c.label = format!("{}-dt{f}", c.label);
         }
         if let Some(t) = args.end_time {
             anyhow::ensure!(t > 0.0 && t.is_finite(), "--end-time must be positive, got {t}");

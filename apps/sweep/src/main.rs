@@ -44,6 +44,10 @@ struct Args {
     /// from the same fraction of it. Not with --end-time.
     #[arg(long)]
     strain: Option<f64>,
+    /// Every case's time step times this (the time-step uncertainty of a sweep's values; the
+    /// cases are labelled `<value>-dt<factor>`).
+    #[arg(long)]
+    dt_factor: Option<f64>,
     /// Cases run at once.
     #[arg(long, default_value_t = 2)]
     jobs: usize,
@@ -66,6 +70,7 @@ fn main() -> ExitCode {
         out: a.out,
         end_time: a.end_time,
         strain: a.strain,
+        dt_factor: a.dt_factor,
         jobs: a.jobs,
         holding: a.holding,
         cells: a.cells,

@@ -9,6 +9,7 @@ fn options(cells: Cells, holding: Option<Holding>) -> Options {
         out: PathBuf::from("unused"),
         end_time: None,
         strain: None,
+        dt_factor: None,
         jobs: 1,
         holding,
         cells,
@@ -42,6 +43,14 @@ fn physiological_cases_are_the_doublet_in_plasma_at_equal_strain_per_step() {
     for c in &short {
         let t = &c.scene.time;
         assert!((t.end_s * c.value - 3.0).abs() < 1e-9 && (t.average_from_s * c.value - 0.6).abs() < 1e-9);
+    }
+    let both = Options { strain: Some(3.0), end_time: Some(1.0), ..options(Cells::Physiological, None) };
+    assert!(cases(&both).err().unwrap().to_string().contains("give one of them"));
+    // --dt-factor halves every step and labels the cases apart
+    let half = cases(&Options { dt_factor: Some(0.5), ..options(Cells::Physiological, None) }).unwrap();
+    for (h, c) in half.iter().zip(&all) {
+        assert_eq!((h.scene.time.dt_s, h.scene.time.end_s), (0.5 * c.scene.time.dt_s, c.scene.time.end_s));
+        assert_eq!(h.label, format!("{}-dt0.5", c.label));
     }
 }
 
