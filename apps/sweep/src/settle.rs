@@ -12,7 +12,7 @@ use crate::{Case, Cells, Holding, at_shear_rate, run_case, shear_scene};
 
 /// Length (s), step (s) and shear rate (1/s) of the settling run. The coarse-grained well pulls
 /// the rims together on a time scale µ/(2β D_e) ≈ 15 µs in plasma and zips the faces up over
-/// a few ms (measured in this run: E_ad −83 aJ at 0.4 ms, −154 at 1.6, −190 at 2.8, −202 at
+/// a few ms (measured on this settling: E_ad −83 aJ at 0.4 ms, −154 at 1.6, −190 at 2.8, −202 at
 /// 5 ms; the longer doublet runs end near −220). At the low rates' steps (20 ms at 0.5 1/s)
 /// the implicit step's Newton iteration fails on that attraction and splits the step down to
 /// ~20 µs (measured: the first step's residual 733 µm, GMRES at its 408 cap). Settled once at

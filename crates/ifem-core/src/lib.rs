@@ -307,12 +307,12 @@ impl WallReach {
         }
     }
 
-    /// The clearance that avoids it, in local element sizes: the transfer support (1.6), plus
-    /// one element where the support's elements are stiffened.
+    /// The clearance that avoids it, in local element sizes: the transfer support
+    /// ([`transfer::SUPPORT_FACTOR`]), plus one element where the support's elements are stiffened.
     fn clearance(&self) -> f64 {
         match self {
-            Self::Stiffens => 2.6,
-            Self::Spreads => 1.6,
+            Self::Stiffens => transfer::SUPPORT_FACTOR + 1.0,
+            Self::Spreads => transfer::SUPPORT_FACTOR,
         }
     }
 }

@@ -57,6 +57,11 @@ fn doublet(spacing: f64) -> String {
     )
 }
 
+/// One cell at `center` (µm), its disc's axis along `axis`.
+fn one_cell(center: [f64; 3], axis: [f64; 3]) -> String {
+    format!("[[cells.place]]\ncenter_um = {center:?}\naxis = {axis:?}")
+}
+
 const MORSE: &str =
     "[aggregation]\nrange = \"coarse-grained\"\ncoarse_grained_width_um = 1.0\ncutoff_um = 1.2";
 
@@ -72,16 +77,15 @@ fn a_cell_squeezed_near_a_wall_keeps_its_volume() {
     // the flat cell's upper face 2.6 µm (1.8 element sizes) under the wall at y = 10 µm: the
     // implicit elastic step needs only its transfer support (1.6 element sizes) clear of the
     // wall; the stiffened holdings would refuse it (2.6, `CoreError::TooCloseToWall`)
-    let cells = "[[cells.place]]\ncenter_um = [12.0, 6.2, 0.0]\naxis = [0.0, 1.0, 0.0]";
-    let mut r = run(50.0, 1.2e-3, 1e-3, cells, "");
+    let mut r = run(50.0, 1.2e-3, 1e-3, &one_cell([12.0, 6.2, 0.0], [0.0, 1.0, 0.0]), "");
     holds(&mut r, 8);
 }
 
 #[test]
 fn a_cell_whose_transfer_support_reaches_the_wall_is_refused() {
     // face 1.6 µm (1.1 element sizes) under the wall: the wall would take part of its force
-    let cells = "[[cells.place]]\ncenter_um = [12.0, 7.2, 0.0]\naxis = [0.0, 1.0, 0.0]";
-    let e = set_up(50.0, 1.2e-3, 1e-3, cells, "").err().expect("refused").to_string();
+    let cells = one_cell([12.0, 7.2, 0.0], [0.0, 1.0, 0.0]);
+    let e = set_up(50.0, 1.2e-3, 1e-3, &cells, "").err().expect("refused").to_string();
     assert!(
         e.contains("cells[0]")
             && e.contains("spreads its force onto the wall node")
@@ -93,8 +97,7 @@ fn a_cell_whose_transfer_support_reaches_the_wall_is_refused() {
 #[test]
 fn a_cell_crossing_the_periodic_face_stays_whole() {
     // centred on the periodic face x = 0, carried across it at 75 µm/s
-    let cells = "[[cells.place]]\ncenter_um = [0.2, 1.5, 0.0]\naxis = [0.0, 0.0, 1.0]";
-    let mut r = run(50.0, 1.2e-3, 1e-3, cells, "");
+    let mut r = run(50.0, 1.2e-3, 1e-3, &one_cell([0.2, 1.5, 0.0], [0.0, 0.0, 1.0]), "");
     holds(&mut r, 10);
     let x = r.sim.cells().unwrap().model.center(&r.sim.cells().unwrap().positions[0]).x;
     assert!(x > 0.2 + 0.5, "the cell moved with the flow (centre x = {x} µm)");
@@ -108,8 +111,7 @@ fn a_doublet_at_fifty_per_second_stays_bounded() {
 
 #[test]
 fn the_interpenetration_check_sees_a_cell_inside_another() {
-    let r =
-        run(10.0, 1.2e-3, 1e-3, "[[cells.place]]\ncenter_um = [12.0, 0.0, 0.0]\naxis = [0.0, 1.0, 0.0]", "");
+    let r = run(10.0, 1.2e-3, 1e-3, &one_cell([12.0, 0.0, 0.0], [0.0, 1.0, 0.0]), "");
     let cells = r.sim.cells().unwrap();
     let x = &cells.positions[0];
     let moved = |d: [f64; 3]| -> Vec<nalgebra::Point3<f64>> {

@@ -61,29 +61,29 @@ pub fn support_margin(mesh: &Mesh) -> f64 {
     SUPPORT_FACTOR * node_extents(mesh).iter().fold(0.0f64, |m, e| m.max(e[0]))
 }
 
-/// Refuses a cell whose stiffened region touches a wall (`stiffened`): the implicit stiffness
-/// goes on every element around a node the cell's particles interpolate from, and if such an
-/// element has a node of prescribed velocity (a no-slip or moving wall, an inlet) the wall holds
-/// the whole cell — measured: three discs 2 µm from a tube wall moved at 0.2 µm/s in a 10 µm/s
-/// flow, and the blocked flow leaked through the pressure stabilization. A cell needs about 2.6
-/// local element sizes (transfer support 1.6 + one element) of clearance: refine the mesh near
-/// the wall or move the cell. Holdings that leave the operator alone (the implicit elastic
-/// step, rigid cells at markers: `stiffened` false) need only the transfer support clear of the wall, or the wall would
-/// take part of the forces the particles spread (1.6 element sizes).
+/// Refuses a cell that reaches a node of prescribed velocity (a no-slip or moving wall, an
+/// inlet) the way `reach` says. [`WallReach::Stiffens`], the holdings that stiffen elements: the
+/// implicit stiffness goes on every element around a node the cell's particles interpolate from,
+/// and if such an element has a wall node the wall holds the whole cell — measured: three discs
+/// 2 µm from a tube wall moved at 0.2 µm/s in a 10 µm/s flow, and the blocked flow leaked
+/// through the pressure stabilization; a cell needs about 2.6 local element sizes (transfer
+/// support 1.6 + one element) of clearance. [`WallReach::Spreads`], the holdings that leave the
+/// operator alone (the implicit elastic step, rigid cells at markers, none): only the transfer
+/// support must stay clear, or the wall would take part of the forces the particles spread (1.6
+/// element sizes). The wall node is reported at its image nearest the particle.
 pub fn check_clear_of_walls(
     disc: &Discretization,
     cloud: &FluidCloud,
     cells: &[Vec<Point3<f64>>],
     elements: &NodeElements,
-    stiffened: bool,
+    reach: WallReach,
     geometry: &Geometry,
 ) -> Result<(), CoreError> {
     let held = |n: usize| (0..3).all(|c| matches!(disc.dofs.dof(n, c), Dof::Fixed(_)));
-    let reach = if stiffened { WallReach::Stiffens } else { WallReach::Spreads };
     for (c, x) in cells.iter().enumerate() {
         let t = cloud.transfer(x)?;
         for (i, p) in x.iter().enumerate() {
-            let wall = if stiffened {
+            let wall = if reach == WallReach::Stiffens {
                 elements
                     .reach(&t.w, i)
                     .flat_map(|(_, els)| els.iter())

@@ -64,9 +64,9 @@ use nalgebra::Point3;
 use ifem_aggregation::{Morse, SurfaceForceOptions, SurfaceInteraction};
 use ifem_fluid::{FlowField, FluidParams, SolverOptions, StokesFlow};
 
-use crate::CoreError;
 use crate::cells::{CellSet, CellSpec, check_cells_fit};
 use crate::transfer::{FluidCloud, SUPPORT_FACTOR, Transfer};
+use crate::{CoreError, WallReach};
 use constraint::{ConstraintStats, RigidConstraint};
 pub use elastic_step::ElasticStats;
 
@@ -218,8 +218,8 @@ impl Simulation {
             FluidCloud::new(&disc.mesh, &disc.dofs.master, &sim.geometry.periodic_axes(), SUPPORT_FACTOR)?;
         let elements = NodeElements::new(&disc.mesh, &disc.dofs.master);
         let implicit = Implicit::resolve(&options, sim.flow.linear_solver().is_direct(), &cells, &disc.mesh)?;
-        let stiffened = implicit.stiffens_elements();
-        admission::check_clear_of_walls(disc, &cloud, &cells.positions, &elements, stiffened, &sim.geometry)?;
+        let reach = if implicit.stiffens_elements() { WallReach::Stiffens } else { WallReach::Spreads };
+        admission::check_clear_of_walls(disc, &cloud, &cells.positions, &elements, reach, &sim.geometry)?;
         let aggregation = match aggregation {
             Some((morse, cutoff)) => {
                 let periodicity = sim.geometry.aggregation_periodicity();
