@@ -17,7 +17,11 @@
 //!
 //! The Jacobian ∂F/∂x is returned as one 3×3 block per interacting pair (i < j):
 //! ∂F_i/∂x_i = ∂F_j/∂x_j = B,  ∂F_i/∂x_j = ∂F_j/∂x_i = −B,  with
-//! B = −A_i A_j [u_c''(s) e eᵀ + (u_c'(s)/s)(I − e eᵀ)],  e = (x_i − x_j)/s.
+//! B = −A_i A_j [u_c''(s) e eᵀ + (u_c'(s)/s)(I − e eᵀ)],  e = (x_i − x_j)/s,
+//! and, for surfaces whose areas move with them, the derivative with respect to the areas:
+//! the pair adds A_i A_j g to F_i and −A_i A_j g to F_j, g = −u_c'(s) e, so
+//! δF_i = (A_j δA_i + A_i δA_j) g = −δF_j ([`ForceJacobian::apply_areas`]; the caller chains it
+//! with the areas' own derivative ∂A/∂x).
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -138,6 +142,8 @@ pub struct PairBlock {
     pub j: usize,
     /// B = ∂F_i/∂x_i contribution of this pair, pN/µm.
     pub block: [[f64; 3]; 3],
+    /// g = −u_c'(s) e, the pair's force on i per unit area product A_i A_j, pN/µm⁴.
+    pub unit_force: [f64; 3],
 }
 
 /// Sparse force Jacobian ∂F/∂x as pair blocks.
@@ -147,6 +153,8 @@ pub struct ForceJacobian {
     pub n_nodes: usize,
     /// One block per interacting pair, sorted by (i, j).
     pub pairs: Vec<PairBlock>,
+    /// The node areas it was taken at, µm².
+    pub areas: Vec<f64>,
 }
 
 impl ForceJacobian {
@@ -166,6 +174,28 @@ impl ForceJacobian {
                 let s = row[0] * dv[0] + row[1] * dv[1] + row[2] * dv[2];
                 y[p.i][a] += s;
                 y[p.j][a] -= s;
+            }
+        }
+        Ok(y)
+    }
+
+    /// y = (∂F/∂A) δA for node-area changes δA (µm²), pN: the change of the forces when the
+    /// areas change at fixed positions (module docs).
+    pub fn apply_areas(&self, da: &[f64]) -> Result<Vec<[f64; 3]>> {
+        if da.len() != self.n_nodes {
+            return Err(AggregationError::LengthMismatch {
+                field: "da",
+                expected: self.n_nodes,
+                got: da.len(),
+            });
+        }
+        let a = &self.areas;
+        let mut y = vec![[0.0; 3]; self.n_nodes];
+        for p in &self.pairs {
+            let c = a[p.j] * da[p.i] + a[p.i] * da[p.j];
+            for d in 0..3 {
+                y[p.i][d] += c * p.unit_force[d];
+                y[p.j][d] -= c * p.unit_force[d];
             }
         }
         Ok(y)
@@ -326,7 +356,7 @@ impl<P: SmoothInteraction> SurfaceInteraction<P> {
                     block[a][b] = -w * (d2u * e[a] * e[b] + du / r * (id - e[a] * e[b]));
                 }
             }
-            out.push(PairBlock { i, j, block });
+            out.push(PairBlock { i, j, block, unit_force: [-du * e[0], -du * e[1], -du * e[2]] });
         });
         match err {
             Some(e) => Err(e),
@@ -354,6 +384,10 @@ impl<P: SmoothInteraction> SurfaceInteraction<P> {
             let mut scratch = Vec::with_capacity(125);
             (0..n).map(|i| self.node_blocks(i, surface, &list, &mut scratch)).collect::<Result<_>>()?
         };
-        Ok(ForceJacobian { n_nodes: n, pairs: per_node.into_iter().flatten().collect() })
+        Ok(ForceJacobian {
+            n_nodes: n,
+            pairs: per_node.into_iter().flatten().collect(),
+            areas: surface.areas.to_vec(),
+        })
     }
 }

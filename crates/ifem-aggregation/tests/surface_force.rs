@@ -273,6 +273,34 @@ fn jacobian_matches_finite_differences_of_force() {
     }
 }
 
+/// The areas' part of the Jacobian is the derivative of the forces with respect to the node
+/// areas at fixed positions (central differences along one direction of area change).
+#[test]
+fn area_jacobian_matches_finite_differences_of_force() {
+    let si = interaction(Periodicity { x: Some(1.6), z: None }, true);
+    let (pts, areas, ids) = random_cells(5, 20);
+    let jac = si.jacobian(&Surface::new(&pts, &areas, &ids)).unwrap();
+    let da: Vec<f64> = (0..pts.len()).map(|i| areas[i] * (0.7 * i as f64).sin()).collect();
+    let y = jac.apply_areas(&da).unwrap();
+    let h = 1e-6;
+    let at = |s: f64| {
+        let a: Vec<f64> = areas.iter().zip(&da).map(|(a, d)| a + s * d).collect();
+        si.compute(&Surface::new(&pts, &a, &ids)).unwrap().forces
+    };
+    let (fp, fm) = (at(h), at(-h));
+    let mut worst = 0.0f64;
+    let mut scale = 0.0f64;
+    for i in 0..pts.len() {
+        for a in 0..3 {
+            worst = worst.max(((fp[i][a] - fm[i][a]) / (2.0 * h) - y[i][a]).abs());
+            scale = scale.max(y[i][a].abs());
+        }
+    }
+    assert!(scale > 0.0);
+    assert!(worst < 1e-6 * scale, "worst {worst}, scale {scale}");
+    assert!(jac.apply_areas(&da[1..]).is_err());
+}
+
 #[test]
 fn parallel_equals_serial() {
     let (pts, areas, ids) = random_cells(19, 200);

@@ -2,7 +2,7 @@
 //! dimple, closed outer surface with outward normals, consistent SCNI gradients.
 
 use ifem_rkpm::cell::{EvansFung, Membrane, MembraneParams};
-use nalgebra::Matrix3;
+use nalgebra::{Matrix3, Point3, Vector3};
 
 fn cell(shape: EvansFung, thickness: f64, target: usize) -> Membrane {
     Membrane::new(MembraneParams { shape, thickness, target_nodes: target, ..Default::default() }).unwrap()
@@ -117,6 +117,29 @@ fn outer_surface_is_closed_with_outward_normals() {
     assert!(table.interpolate(&[]).is_err());
     for (j, p) in pos.iter().enumerate() {
         assert!((p - s.vertices[j].coords).norm() < 1e-9, "vertex {j}");
+    }
+}
+
+/// The vertex areas' derivative is their central difference along a smooth displacement.
+#[test]
+fn vertex_area_derivative_matches_finite_differences() {
+    let m = cell(EvansFung::paper(), 0.2, 900);
+    let x = &m.surface.vertices;
+    let d: Vec<Vector3<f64>> =
+        x.iter().map(|p| Vector3::new((2.0 * p.y).sin(), p.x * p.z, (1.3 * p.x).cos())).collect();
+    let da = m.surface_area_derivative(x, &d).unwrap();
+    assert!(m.surface_area_derivative(x, &d[1..]).is_err());
+    let h = 1e-6;
+    let areas = |s: f64| {
+        let moved: Vec<Point3<f64>> = x.iter().zip(&d).map(|(p, v)| p + s * v).collect();
+        m.surface_normals_and_areas(&moved).unwrap().1
+    };
+    let (ap, am) = (areas(h), areas(-h));
+    let scale = da.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    assert!(scale > 0.0);
+    for (j, v) in da.iter().enumerate() {
+        let fd = (ap[j] - am[j]) / (2.0 * h);
+        assert!((fd - v).abs() < 1e-6 * scale, "vertex {j}: {v} vs finite difference {fd}");
     }
 }
 

@@ -102,6 +102,9 @@ pub struct SolidStiffness {
     pub(super) tangents: Vec<BlockSparse>,
     pub(super) penalties: Vec<(BlockSparse, [RankOne; 2])>,
     pub(super) aggregation: Option<ForceJacobian>,
+    /// Each cell's outer surface where the aggregation Jacobian was taken (its areas move with
+    /// it: the Jacobian's area part is chained with their derivative).
+    surfaces: Vec<Vec<Point3<f64>>>,
 }
 
 impl SolidStiffness {
@@ -291,11 +294,12 @@ impl CellSet {
         } else {
             Ok(Vec::new())
         };
-        Ok(SolidStiffness {
-            tangents: tangents?,
-            penalties: penalties?,
-            aggregation: self.aggregation_jacobian(agg)?,
-        })
+        let aggregation = self.aggregation_jacobian(agg)?;
+        let surfaces = match aggregation {
+            Some(_) => self.positions.iter().map(|x| self.model.surface_positions(x)).collect(),
+            None => Vec::new(),
+        };
+        Ok(SolidStiffness { tangents: tangents?, penalties: penalties?, aggregation, surfaces })
     }
 
     /// The aggregation's Jacobian at the current outer surfaces (`None` without aggregation).
@@ -333,15 +337,25 @@ impl CellSet {
             }
         }
         if let Some(jac) = &k.aggregation {
-            // −Sᵀ J S s
-            let ss: Vec<[f64; 3]> = (0..self.len())
-                .flat_map(|c| {
+            // −Sᵀ (J_x + J_A ∂A/∂x) S s: the surfaces' displacements, their areas' change
+            let ds: Vec<Vec<Vector3<f64>>> = (0..self.len())
+                .map(|c| {
                     let sc: Vec<Point3<f64>> =
                         s[c * n..(c + 1) * n].iter().map(|a| Point3::from(*a)).collect();
-                    model.surface_positions(&sc).into_iter().map(|p| [p.x, p.y, p.z])
+                    model.surface_positions(&sc).into_iter().map(|p| p.coords).collect()
                 })
                 .collect();
-            let js = jac.apply(&ss)?;
+            let mut da = Vec::with_capacity(jac.n_nodes);
+            for (surface, d) in k.surfaces.iter().zip(&ds) {
+                da.extend(model.membrane.surface_area_derivative(surface, d)?);
+            }
+            let ss: Vec<[f64; 3]> = ds.iter().flatten().map(|v| [v.x, v.y, v.z]).collect();
+            let mut js = jac.apply(&ss)?;
+            if !k.surfaces.is_empty() {
+                for (a, b) in js.iter_mut().zip(jac.apply_areas(&da)?) {
+                    (0..3).for_each(|d| a[d] += b[d]);
+                }
+            }
             let mut kv: Vec<Vector3<f64>> = vec![Vector3::zeros(); s.len()];
             for (c, chunk) in js.chunks(model.n_surface()).enumerate() {
                 let neg: Vec<[f64; 3]> = chunk.iter().map(|a| [-a[0], -a[1], -a[2]]).collect();
@@ -425,6 +439,8 @@ impl CellSet {
             tangents: Vec::new(),
             penalties: Vec::new(),
             aggregation: self.aggregation_jacobian(agg)?,
+            // rigid motions keep every triangle's area: no area part
+            surfaces: Vec::new(),
         };
         let (n, nc) = (self.model.n_nodes(), self.len());
         let centres: Vec<Point3<f64>> = self.positions.iter().map(|x| self.model.center(x)).collect();

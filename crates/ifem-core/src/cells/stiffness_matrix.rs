@@ -3,7 +3,9 @@
 //! area and volume constraints' Hessian (their two rank-one parts per cell are left out: they
 //! would couple every particle of a cell), the tethers, and the aggregation's pair blocks carried
 //! from the surface vertices to the particles (`Sᵀ (−J) S`, each pair's block made positive
-//! semi-definite: an attraction's negative stiffness is left to the Krylov solver).
+//! semi-definite: an attraction's negative stiffness is left to the Krylov solver). The
+//! aggregation's area part (the vertex areas move with the membrane, [`CellSet::apply_stiffness`])
+//! is not symmetric and is left to the Krylov solver too.
 
 use nalgebra::{Matrix3, SymmetricEigen};
 use sprs::{CsMat, TriMat};

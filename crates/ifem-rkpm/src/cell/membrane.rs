@@ -304,4 +304,35 @@ impl Membrane {
         }
         Ok((n.into_iter().map(|v| v.normalize()).collect(), a))
     }
+
+    /// The change of the vertex areas of [`Self::surface_normals_and_areas`] when the vertices
+    /// at `positions` move by `d` (the directional derivative, µm² per unit of `d`): each
+    /// triangle's area vector a = ½ (q − p) × (r − p) changes its area by â · δa, a third to each
+    /// of its vertices.
+    pub fn surface_area_derivative(&self, positions: &[Point3<f64>], d: &[Vector3<f64>]) -> Result<Vec<f64>> {
+        for (field, len) in [("positions", positions.len()), ("d", d.len())] {
+            if len != self.surface_len() {
+                return Err(invalid(
+                    field,
+                    format!("{len} entries for {} surface vertices", self.surface_len()),
+                ));
+            }
+        }
+        let mut da = vec![0.0; positions.len()];
+        for t in &self.surface.triangles {
+            let [p, q, r] = *t;
+            let (e1, e2) = (positions[q] - positions[p], positions[r] - positions[p]);
+            let av = e1.cross(&e2);
+            let norm = av.norm();
+            if norm == 0.0 {
+                continue;
+            }
+            let dav = (d[q] - d[p]).cross(&e2) + e1.cross(&(d[r] - d[p]));
+            let change = 0.5 * av.dot(&dav) / norm / 3.0;
+            for v in [p, q, r] {
+                da[v] += change;
+            }
+        }
+        Ok(da)
+    }
 }
