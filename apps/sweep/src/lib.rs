@@ -210,6 +210,9 @@ pub fn cases(args: &Options) -> Result<Vec<Case>> {
             c.scene.time.dt_s *= f;
             c.label = format!("{}-dt{f}", c.label);
         }
+        if c.settled {
+            c.scene.time.elastic_preconditioner = c.scene.time.dt_s > PRECONDITION_ABOVE_S;
+        }
         if let Some(t) = args.end_time {
             anyhow::ensure!(t > 0.0 && t.is_finite(), "--end-time must be positive, got {t}");
             c.scene.time.end_s = t;
@@ -290,6 +293,12 @@ fn at_shear_rate(s: &mut Scene, rate: f64, holding: Holding) {
     s.time.end_s *= k;
     s.time.average_from_s *= k;
 }
+
+/// Step (s) above which a deforming case's implicit elastic step is preconditioned
+/// (`time.elastic_preconditioner`). Measured on the settled doublet (2026-12-20): at 5 1/s
+/// (2 ms) 8 steps cost the same with it and without (10.3 and 10.9 s/step, GMRES 800 and 2,158);
+/// at 1.6 1/s (6.25 ms) GMRES without it stops at its cap of 408 iterations.
+const PRECONDITION_ABOVE_S: f64 = 3e-3;
 
 /// Largest step of a shear-rate case (s).
 const MAX_DT_S: f64 = 0.05;

@@ -40,8 +40,8 @@ pub fn settle(dir: &Path) -> Result<SimState> {
 }
 
 /// Starts a fresh `run` from the settled state `s`: its positions, multipliers and fluid warm
-/// start, with the time, the step count, the counters and the predictor's velocities of a fresh
-/// run. The volume and area references stay the placements' (the settling's drift counts).
+/// start, with the time, the step count, the counters, the predictor's velocities and the
+/// split memory of a fresh run. The volume and area references stay the placements' (the settling's drift counts).
 pub fn start_from(run: &mut Run, s: &SimState) -> Result<()> {
     let fresh = run.sim.state();
     run.sim.restore(&SimState {
@@ -50,6 +50,7 @@ pub fn start_from(run: &mut Run, s: &SimState) -> Result<()> {
         counters: fresh.counters,
         breakdown: fresh.breakdown,
         particle_velocities: None,
+        elastic_split: fresh.elastic_split,
         ..s.clone()
     })?;
     Ok(())

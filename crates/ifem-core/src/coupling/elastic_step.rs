@@ -25,6 +25,15 @@
 //! is the exact backward Euler step, so a steady deformation does not depend on `h`: nothing
 //! damps it (the rigid tie adds `α h d_p`, the element viscosity `α h G ψ_e`). After each step
 //! the area and volume multipliers take their augmented-Lagrangian update.
+//!
+//! `K` is exact (`tests/stiffness.rs`), the aggregation's vertex areas moving with the membrane
+//! included (a part that is not symmetric), so Newton converges quadratically; GMRES stops at
+//! the Eisenstat–Walker tolerance ([`super::elastic_control`]). Where the zipped faces of an
+//! aggregate attract (negative stiffness, an attraction's time scale µ/(2βD_e) ~ 10 µs), `K` is
+//! not `≥ 0`: Newton can then fail on a long step and the step is halved, and the halving is
+//! remembered. Measured on the settled physiological doublet (2026-12-20): Newton fails on
+//! steps above 1.5–3 ms at 1.6 and 0.5 1/s, so such a case costs about its time over 1.5 ms
+//! in sub-steps, whatever its shear rate.
 
 use std::cell::{Cell, RefCell};
 use std::time::Instant;
@@ -34,6 +43,7 @@ use nalgebra::Point3;
 use ifem_fluid::StokesFlow;
 use ifem_linalg::krylov::{Fgmres, FnOperator, GmresOptions};
 
+use super::elastic_control::forcing;
 use super::elastic_precond::ElasticPreconditioner;
 use super::step::Substep;
 use super::{Coupled, pad};
@@ -45,11 +55,7 @@ use crate::{CoreError, Divergence};
 const MAX_NEWTON: usize = 25;
 
 /// Halvings of a Newton step before the step is given up.
-const MAX_HALVINGS: usize = 6;
-
-/// Relative tolerance of the inner GMRES solve (inexact Newton: the linear error is 1e-3 of the
-/// residual, so Newton loses nothing it would not lose to its own linearization).
-const KRYLOV_TOL: f64 = 1e-3;
+const MAX_HALVINGS: usize = 7;
 
 /// Most GMRES iterations (Stokes solves) of one Newton iteration.
 const MAX_KRYLOV: usize = 400;
@@ -181,13 +187,32 @@ impl Coupled<'_> {
     /// times) where Newton does not converge on it: backward Euler's fixed point exists for any
     /// step, but Newton from the predictor need not reach it when an attraction's negative
     /// stiffness outweighs the mobility's damping (`h |M K_attr| ≫ 1`).
+    /// The step starts as the sub-steps the last steps needed ([`super::SplitMemory`]).
     pub(super) fn elastic_step(&mut self, h: f64) -> Result<Substep, CoreError> {
-        let (sub, stats) = self.elastic_split(h, 0)?;
+        let memory = self.im.split_memory;
+        let (pieces, time) = (1u32 << memory.depth, self.time);
+        let mut done: Option<(Substep, ElasticStats)> = None;
+        let mut reached = memory.depth;
+        for k in 0..pieces {
+            self.time = time + f64::from(k) * h / f64::from(pieces);
+            let piece = self.elastic_split(h / f64::from(pieces), memory.depth);
+            self.time = time;
+            let (sub, stats, depth) = piece?;
+            reached = reached.max(depth);
+            done = Some(match done {
+                Some((_, before)) => (sub, before.then(stats)),
+                None => (sub, stats),
+            });
+        }
+        let (sub, stats) = done.expect("at least one sub-step");
+        self.im.split_memory = memory.after(reached);
         self.im.last_elastic = Some(stats);
         Ok(sub)
     }
 
-    fn elastic_split(&mut self, h: f64, depth: u32) -> Result<(Substep, ElasticStats), CoreError> {
+    /// [`Self::elastic_substep`], split in two halves where it fails; with the deepest split
+    /// reached.
+    fn elastic_split(&mut self, h: f64, depth: u32) -> Result<(Substep, ElasticStats, u32), CoreError> {
         let saved =
             (self.im.cells.positions.clone(), self.im.cells.multipliers(), self.im.last_velocity.clone());
         match self.elastic_substep(h) {
@@ -199,14 +224,14 @@ impl Coupled<'_> {
                 self.im.cells.positions = positions;
                 self.im.cells.set_multipliers(&multipliers)?;
                 self.im.last_velocity = velocity;
-                let (_, first) = self.elastic_split(0.5 * h, depth + 1)?;
+                let (_, first, d1) = self.elastic_split(0.5 * h, depth + 1)?;
                 self.time += 0.5 * h;
                 let second = self.elastic_split(0.5 * h, depth + 1);
                 self.time -= 0.5 * h;
-                let (sub, second) = second?;
-                Ok((sub, first.then(second)))
+                let (sub, second, d2) = second?;
+                Ok((sub, first.then(second), d1.max(d2)))
             }
-            r => r,
+            r => r.map(|(sub, stats)| (sub, stats, depth)),
         }
     }
 
@@ -220,33 +245,7 @@ impl Coupled<'_> {
         let v0 = t.interpolate(&free[..t.w.cols()])?;
         let start = self.im.cells.positions.clone();
         let mut stats = ElasticStats { substeps: 1, ..ElasticStats::default() };
-        // predictor: the last step's particle velocities; where they would move the particles
-        // farther off than the cell-free flow moves them in the step (after a snap into an
-        // adhesive well), or tear a cell, the cell-free motion
-        let last = self.im.last_velocity.take().filter(|v| v.len() == v0.len());
-        let mut eval = match last {
-            Some(guess) => {
-                self.im.cells.advance(&guess, h);
-                let scale = h * v0.iter().flatten().fold(0.0f64, |m, a| m.max(a.abs()));
-                match self.evaluate(&t, &start, &v0, h, &mut stats) {
-                    Ok(e) if e.max_norm() <= scale => Some(e),
-                    _ => None,
-                }
-            }
-            None => None,
-        };
-        if eval.is_none() {
-            self.im.cells.positions = start.clone();
-            self.im.cells.advance(&v0, h);
-            eval = self.evaluate(&t, &start, &v0, h, &mut stats).ok();
-        }
-        let mut eval = match eval {
-            Some(e) => e,
-            None => {
-                self.im.cells.positions = start.clone();
-                self.evaluate(&t, &start, &v0, h, &mut stats)?
-            }
-        };
+        let mut eval = self.predict(&t, &start, &v0, h, &mut stats)?;
         let mut updates = 0;
         loop {
             eval = self.newton(&t, (&start, &v0), eval, h, tol, &mut stats)?;
@@ -283,6 +282,40 @@ impl Coupled<'_> {
         Ok((Substep::new((viscosity, flow_rate), field, eval.velocity, eval.forces, eval.spins), stats))
     }
 
+    /// Newton's start: of the step's start, the cell-free motion from it and the motion with the
+    /// last step's particle velocities, the one with the smallest residual (one Stokes solve
+    /// each). In a stiff contact (an attraction's time scale µ/(2βD_e) ~ 10 µs against a
+    /// millisecond step) either motion can move the zipped faces far out of their balance:
+    /// at 5 1/s with the settled doublet their residuals were 3–80 times the start's.
+    fn predict(
+        &mut self,
+        t: &Transfer,
+        start: &[Vec<Point3<f64>>],
+        v0: &[[f64; 3]],
+        h: f64,
+        stats: &mut ElasticStats,
+    ) -> Result<Evaluation, CoreError> {
+        let last = self.im.last_velocity.take().filter(|v| v.len() == v0.len());
+        let mut best = self.evaluate(t, start, v0, h, stats)?;
+        let mut best_positions = start.to_vec();
+        for guess in [Some(v0), last.as_deref()].into_iter().flatten() {
+            self.im.cells.positions = start.to_vec();
+            self.im.cells.advance(guess, h);
+            // a guess that tears a cell or leaves the box is no better start
+            if let Ok(e) = self.evaluate(t, start, v0, h, stats) {
+                if e.max_norm() < best.max_norm() {
+                    best = e;
+                    best_positions = self.im.cells.positions.clone();
+                }
+            }
+        }
+        if trace() {
+            eprintln!("implicit elastic: predictor max |R| {:.3e} µm", best.max_norm());
+        }
+        self.im.cells.positions = best_positions;
+        Ok(best)
+    }
+
     /// Newton with a halving line search from `eval` (the residual at the present positions)
     /// to `max |R| ≤ tol`; at most [`MAX_NEWTON`] iterations.
     fn newton(
@@ -295,6 +328,7 @@ impl Coupled<'_> {
         stats: &mut ElasticStats,
     ) -> Result<Evaluation, CoreError> {
         let mut newton = 0;
+        let mut previous = None;
         while eval.max_norm() > tol {
             if newton == MAX_NEWTON {
                 return Err(self.unconverged(*stats, eval.max_norm(), tol, h));
@@ -302,24 +336,15 @@ impl Coupled<'_> {
             stats.newton += 1;
             newton += 1;
             let krylov = stats.krylov;
-            let delta = self.newton_direction(t, (start, &eval), h, tol, stats)?;
-            let y = flat(&self.im.cells.positions);
-            let mut s = 1.0;
-            eval = loop {
-                let trial: Vec<f64> = y.iter().zip(&delta).map(|(a, d)| a + s * d).collect();
-                set_flat(&mut self.im.cells, &trial);
-                match self.evaluate(t, start, v0, h, stats) {
-                    Ok(e) if e.norm() < eval.norm() || e.max_norm() <= tol => break e,
-                    _ if s < 0.5f64.powi(MAX_HALVINGS as i32) => {
-                        set_flat(&mut self.im.cells, &y);
-                        return Err(self.unconverged(*stats, eval.max_norm(), tol, h));
-                    }
-                    _ => s *= 0.5,
-                }
-            };
+            let eta = forcing(eval.norm(), previous);
+            previous = Some((eval.norm(), eta));
+            let delta = self.newton_direction(t, (start, &eval), h, (eta, tol), stats)?;
+            let found = self.line_search(t, (start, v0), &eval, &delta, (h, tol), stats);
+            let s;
+            (eval, s) = found.ok_or_else(|| self.unconverged(*stats, eval.max_norm(), tol, h))?;
             if trace() {
                 eprintln!(
-                    "implicit elastic: Newton {}: max |R| {:.3e} µm, GMRES {}, step {s}",
+                    "implicit elastic: Newton {}: max |R| {:.3e} µm, GMRES {} (η {eta:.1e}), step {s}",
                     stats.newton,
                     eval.max_norm(),
                     stats.krylov - krylov
@@ -327,6 +352,42 @@ impl Coupled<'_> {
             }
         }
         Ok(eval)
+    }
+
+    /// The first of the steps `s = 1, ½, … 2^−MAX_HALVINGS` along `delta` from the present positions
+    /// that lowers ‖R‖ below `eval`'s (or meets `tol`), with its residual; `None`, the positions
+    /// unchanged, where none does.
+    #[allow(clippy::too_many_arguments)]
+    fn line_search(
+        &mut self,
+        t: &Transfer,
+        (start, v0): (&[Vec<Point3<f64>>], &[[f64; 3]]),
+        eval: &Evaluation,
+        delta: &[f64],
+        (h, tol): (f64, f64),
+        stats: &mut ElasticStats,
+    ) -> Option<(Evaluation, f64)> {
+        let y = flat(&self.im.cells.positions);
+        let mut s = 1.0;
+        for _ in 0..=MAX_HALVINGS {
+            let trial: Vec<f64> = y.iter().zip(delta).map(|(a, d)| a + s * d).collect();
+            set_flat(&mut self.im.cells, &trial);
+            let tried = self.evaluate(t, start, v0, h, stats);
+            if trace() {
+                match &tried {
+                    Ok(e) => {
+                        eprintln!("  line search s {s}: |R| {:.3e} against {:.3e}", e.norm(), eval.norm())
+                    }
+                    Err(err) => eprintln!("  line search s {s}: {err}"),
+                }
+            }
+            match tried {
+                Ok(e) if e.norm() < eval.norm() || e.max_norm() <= tol => return Some((e, s)),
+                _ => s *= 0.5,
+            }
+        }
+        set_flat(&mut self.im.cells, &y);
+        None
     }
 
     /// The residual at the cells' present (trial) positions: forces there, their velocity with
@@ -372,7 +433,7 @@ impl Coupled<'_> {
         t: &Transfer,
         (start, eval): (&[Vec<Point3<f64>>], &Evaluation),
         h: f64,
-        tol: f64,
+        (eta, tol): (f64, f64),
         stats: &mut ElasticStats,
     ) -> Result<Vec<f64>, CoreError> {
         let t0 = Instant::now();
@@ -412,8 +473,7 @@ impl Coupled<'_> {
         };
         let b: Vec<f64> = eval.residual.iter().map(|r| -r).collect();
         let mut delta = vec![0.0; n];
-        let opts =
-            GmresOptions { restart: 60, max_iter: MAX_KRYLOV, rel_tol: KRYLOV_TOL, abs_tol: 0.1 * tol };
+        let opts = GmresOptions { restart: 60, max_iter: MAX_KRYLOV, rel_tol: eta, abs_tol: 0.1 * tol };
         let result = Fgmres::new().solve(&op, &precondition, &b, &mut delta, &opts);
         let seconds = t1.elapsed().as_secs_f64();
         stats.krylov += products.get();

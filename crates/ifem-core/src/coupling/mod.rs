@@ -68,11 +68,13 @@ use crate::cells::{CellSet, CellSpec, check_cells_fit};
 use crate::transfer::{FluidCloud, SUPPORT_FACTOR, Transfer};
 use crate::{CoreError, WallReach};
 use constraint::{ConstraintStats, RigidConstraint};
+pub use elastic_control::SplitMemory;
 pub use elastic_step::ElasticStats;
 
 pub mod admission;
 pub mod body_step;
 pub mod constraint;
+mod elastic_control;
 mod elastic_precond;
 pub mod elastic_step;
 pub mod implicit;
@@ -141,6 +143,8 @@ struct Immersed {
     free_velocity: Option<Vec<[f64; 3]>>,
     last_velocity: Option<Vec<[f64; 3]>>,
     last_elastic: Option<ElasticStats>,
+    /// How finely its last steps had to be split.
+    split_memory: SplitMemory,
     /// Its Newton systems' preconditioner (not checkpointed: a resumed run builds a new one).
     elastic_precond: Option<elastic_precond::ElasticPreconditioner>,
 }
@@ -270,6 +274,7 @@ impl Simulation {
             free_velocity,
             last_velocity: None,
             last_elastic: None,
+            split_memory: SplitMemory::default(),
             elastic_precond: None,
         });
         Ok(sim)
@@ -361,6 +366,7 @@ impl Simulation {
             constraint: im.and_then(|im| im.constraint.as_ref().map(RigidConstraint::state)),
             multipliers: im.map(|im| im.cells.multipliers()).unwrap_or_default(),
             particle_velocities: im.and_then(|im| im.last_velocity.clone()),
+            elastic_split: im.map(|im| im.split_memory).unwrap_or_default(),
         }
     }
 
@@ -406,6 +412,7 @@ impl Simulation {
                 im.cells.set_multipliers(&s.multipliers)?;
             }
             im.last_velocity = s.particle_velocities.clone();
+            im.split_memory = s.elastic_split;
             im.alpha = s.stiffening;
             im.explicit_substeps = s.explicit_substeps;
             im.last_lambda = s.stability_number;

@@ -163,6 +163,9 @@ pub struct SimState {
     /// Implicit elastic step: the last step's particle velocities (the next step's predictor).
     #[serde(default)]
     pub particle_velocities: Option<Vec<[f64; 3]>>,
+    /// Implicit elastic step: how finely the last steps had to be split.
+    #[serde(default)]
+    pub elastic_split: super::SplitMemory,
 }
 
 #[cfg(test)]

@@ -1,0 +1,88 @@
+//! How the implicit elastic step ([`super::elastic_step`]) spends its Stokes solves: the
+//! inexact Newton forcing term, and the memory of how finely the last steps had to be split.
+
+/// Tightest relative tolerance of the inner GMRES solve (inexact Newton: the linear error is
+/// at least 1e-3 of the residual, so Newton loses nothing it would not lose to its own
+/// linearization).
+pub(super) const KRYLOV_TOL: f64 = 1e-3;
+
+/// Loosest relative tolerance of the inner GMRES solve, far from the solution.
+pub(super) const KRYLOV_TOL_MAX: f64 = 0.1;
+
+/// Steps that needed no split beyond the one they started at, after which the next step tries
+/// twice as long sub-steps ([`SplitMemory`]).
+const GROW_AFTER: u32 = 4;
+
+/// How finely the last steps had to be split: the next step starts as `2^depth` sub-steps and,
+/// after [`GROW_AFTER`] steps that needed no finer split, tries one level coarser. A step
+/// whose Newton iteration fails at full length (an adhesive snap, a stiff attraction at a long
+/// step) thus fails once, not at every step. Checkpointed, so that a resumed run repeats the
+/// same sub-steps.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct SplitMemory {
+    /// Halvings the next step starts with.
+    pub depth: u32,
+    /// Steps since the depth last changed that needed no finer split.
+    pub calm: u32,
+}
+
+impl SplitMemory {
+    /// After a step that started at `self.depth` and reached `reached`.
+    pub(super) fn after(self, reached: u32) -> Self {
+        if reached > self.depth {
+            Self { depth: reached, calm: 0 }
+        } else if self.calm + 1 >= GROW_AFTER && self.depth > 0 {
+            Self { depth: self.depth - 1, calm: 0 }
+        } else {
+            Self { depth: self.depth, calm: self.calm + 1 }
+        }
+    }
+}
+
+/// The inexact Newton forcing term (Eisenstat & Walker 1996, choice 2): the relative GMRES
+/// tolerance `η_k = 0.9 (‖R_k‖/‖R_{k−1}‖)²`, kept at least `0.9 η_{k−1}²` where that exceeds 0.1
+/// (no sudden tightening), between [`KRYLOV_TOL`] and [`KRYLOV_TOL_MAX`]. Far from the solution
+/// GMRES stops early; near it, quadratic convergence asks for the tight tolerance.
+pub(super) fn forcing(norm: f64, previous: Option<(f64, f64)>) -> f64 {
+    let Some((prev_norm, prev_eta)) = previous else { return KRYLOV_TOL_MAX };
+    let mut eta = 0.9 * (norm / prev_norm).powi(2);
+    let floor = 0.9 * prev_eta * prev_eta;
+    if floor > 0.1 {
+        eta = eta.max(floor);
+    }
+    eta.clamp(KRYLOV_TOL, KRYLOV_TOL_MAX)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_split_step_is_remembered_and_grown_back_after_calm_steps() {
+        let m = SplitMemory::default().after(2);
+        assert_eq!(m, SplitMemory { depth: 2, calm: 0 });
+        let mut grown = m;
+        for _ in 0..GROW_AFTER - 1 {
+            grown = grown.after(grown.depth);
+            assert_eq!(grown.depth, 2);
+        }
+        assert_eq!(grown.after(2), SplitMemory { depth: 1, calm: 0 });
+        // a step that needs a finer split starts the count again
+        assert_eq!(SplitMemory { depth: 1, calm: 3 }.after(3), SplitMemory { depth: 3, calm: 0 });
+        // whole steps stay whole
+        assert_eq!(SplitMemory::default().after(0).depth, 0);
+    }
+
+    #[test]
+    fn the_forcing_term_tightens_as_newton_converges() {
+        assert_eq!(forcing(1.0, None), KRYLOV_TOL_MAX);
+        // quadratic convergence (residual 1e-2 → 1e-4) asks for the tightest tolerance
+        assert_eq!(forcing(1e-4, Some((1e-2, 0.05))), KRYLOV_TOL);
+        // a slow iteration stays loose
+        assert_eq!(forcing(0.9, Some((1.0, 0.1))), KRYLOV_TOL_MAX);
+        let mid = forcing(0.1, Some((1.0, 0.1)));
+        assert!((mid - 9e-3).abs() < 1e-12, "{mid}");
+        // no sudden tightening after a loose solve: at least 0.9 η² when that exceeds 0.1
+        assert!(forcing(1e-3, Some((1.0, 0.5))) >= 0.1 - 1e-12);
+    }
+}
