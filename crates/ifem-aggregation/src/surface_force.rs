@@ -193,9 +193,9 @@ impl ForceJacobian {
         let mut y = vec![[0.0; 3]; self.n_nodes];
         for p in &self.pairs {
             let c = a[p.j] * da[p.i] + a[p.i] * da[p.j];
-            for d in 0..3 {
-                y[p.i][d] += c * p.unit_force[d];
-                y[p.j][d] -= c * p.unit_force[d];
+            for (d, g) in p.unit_force.iter().enumerate() {
+                y[p.i][d] += c * g;
+                y[p.j][d] -= c * g;
             }
         }
         Ok(y)
