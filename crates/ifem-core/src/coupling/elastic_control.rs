@@ -42,9 +42,16 @@ impl SplitMemory {
 /// The inexact Newton forcing term (Eisenstat & Walker 1996, choice 2): the relative GMRES
 /// tolerance `η_k = 0.9 (‖R_k‖/‖R_{k−1}‖)²`, kept at least `0.9 η_{k−1}²` where that exceeds 0.1
 /// (no sudden tightening), between [`KRYLOV_TOL`] and [`KRYLOV_TOL_MAX`]. Far from the solution
-/// GMRES stops early; near it, quadratic convergence asks for the tight tolerance.
-pub(super) fn forcing(norm: f64, previous: Option<(f64, f64)>) -> f64 {
-    let Some((prev_norm, prev_eta)) = previous else { return KRYLOV_TOL_MAX };
+/// GMRES stops early; near it, quadratic convergence asks for the tight tolerance. The first
+/// iteration (`previous` = `None`) is tight where a tight solve alone can meet Newton's
+/// tolerance (`max |R_0| ≤ tol / KRYLOV_TOL`): a single cell's steps then take one Newton
+/// iteration (measured on the dt test's capsule at 1 ms, 30 steps: 13.8 Stokes solves a step, 19.2
+/// starting loose, 12 before these tolerances), an attracting doublet's (`max |R_0|` 1e4 times
+/// `tol`) start loose.
+pub(super) fn forcing(norm: f64, max_norm: f64, tol: f64, previous: Option<(f64, f64)>) -> f64 {
+    let Some((prev_norm, prev_eta)) = previous else {
+        return if max_norm * KRYLOV_TOL <= tol { KRYLOV_TOL } else { KRYLOV_TOL_MAX };
+    };
     let mut eta = 0.9 * (norm / prev_norm).powi(2);
     let floor = 0.9 * prev_eta * prev_eta;
     if floor > 0.1 {
@@ -75,14 +82,18 @@ mod tests {
 
     #[test]
     fn the_forcing_term_tightens_as_newton_converges() {
-        assert_eq!(forcing(1.0, None), KRYLOV_TOL_MAX);
+        let tol = 1e-6;
+        // the first solve: loose far from the solution, tight where a tight solve can finish
+        assert_eq!(forcing(1.0, 0.1, tol, None), KRYLOV_TOL_MAX);
+        assert_eq!(forcing(1.0, 1e-3, tol, None), KRYLOV_TOL);
+        let later = |norm: f64, previous| forcing(norm, norm, tol, Some(previous));
         // quadratic convergence (residual 1e-2 → 1e-4) asks for the tightest tolerance
-        assert_eq!(forcing(1e-4, Some((1e-2, 0.05))), KRYLOV_TOL);
+        assert_eq!(later(1e-4, (1e-2, 0.05)), KRYLOV_TOL);
         // a slow iteration stays loose
-        assert_eq!(forcing(0.9, Some((1.0, 0.1))), KRYLOV_TOL_MAX);
-        let mid = forcing(0.1, Some((1.0, 0.1)));
+        assert_eq!(later(0.9, (1.0, 0.1)), KRYLOV_TOL_MAX);
+        let mid = later(0.1, (1.0, 0.1));
         assert!((mid - 9e-3).abs() < 1e-12, "{mid}");
         // no sudden tightening after a loose solve: at least 0.9 η² when that exceeds 0.1
-        assert!(forcing(1e-3, Some((1.0, 0.5))) >= 0.1 - 1e-12);
+        assert!(later(1e-3, (1.0, 0.5)) >= 0.1 - 1e-12);
     }
 }

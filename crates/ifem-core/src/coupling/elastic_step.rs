@@ -282,11 +282,12 @@ impl Coupled<'_> {
         Ok((Substep::new((viscosity, flow_rate), field, eval.velocity, eval.forces, eval.spins), stats))
     }
 
-    /// Newton's start: of the step's start, the cell-free motion from it and the motion with the
-    /// last step's particle velocities, the one with the smallest residual (one Stokes solve
-    /// each). In a stiff contact (an attraction's time scale µ/(2βD_e) ~ 10 µs against a
-    /// millisecond step) either motion can move the zipped faces far out of their balance:
-    /// at 5 1/s with the settled doublet their residuals were 3–80 times the start's.
+    /// Newton's start: the motion with the last step's particle velocities where its residual
+    /// is below the cell-free motion's displacement in the step (one Stokes solve); otherwise,
+    /// of it, the step's start and the cell-free motion, the one with the smallest residual
+    /// (two more). In a stiff contact (an attraction's time scale µ/(2βD_e) ~ 10 µs against a
+    /// millisecond step) either motion can move the zipped faces far out of their balance: at
+    /// 5 1/s with the settled doublet their residuals were 3–80 times the start's.
     fn predict(
         &mut self,
         t: &Transfer,
@@ -296,24 +297,34 @@ impl Coupled<'_> {
         stats: &mut ElasticStats,
     ) -> Result<Evaluation, CoreError> {
         let last = self.im.last_velocity.take().filter(|v| v.len() == v0.len());
-        let mut best = self.evaluate(t, start, v0, h, stats)?;
-        let mut best_positions = start.to_vec();
-        for guess in [Some(v0), last.as_deref()].into_iter().flatten() {
+        let scale = h * v0.iter().flatten().fold(0.0f64, |m, a| m.max(a.abs()));
+        let mut best: Option<(Evaluation, Vec<Vec<Point3<f64>>>)> = None;
+        for guess in [last.as_deref(), Some(v0)].into_iter().flatten() {
             self.im.cells.positions = start.to_vec();
             self.im.cells.advance(guess, h);
-            // a guess that tears a cell or leaves the box is no better start
-            if let Ok(e) = self.evaluate(t, start, v0, h, stats) {
-                if e.max_norm() < best.max_norm() {
-                    best = e;
-                    best_positions = self.im.cells.positions.clone();
-                }
+            // a guess that tears a cell or leaves the box is no start
+            let Ok(e) = self.evaluate(t, start, v0, h, stats) else { continue };
+            let good = e.max_norm() <= scale;
+            if best.as_ref().is_none_or(|(b, _)| e.max_norm() < b.max_norm()) {
+                best = Some((e, self.im.cells.positions.clone()));
+            }
+            if good {
+                break;
             }
         }
-        if trace() {
-            eprintln!("implicit elastic: predictor max |R| {:.3e} µm", best.max_norm());
+        if best.as_ref().is_none_or(|(b, _)| b.max_norm() > scale) {
+            self.im.cells.positions = start.to_vec();
+            let e = self.evaluate(t, start, v0, h, stats)?;
+            if best.as_ref().is_none_or(|(b, _)| e.max_norm() < b.max_norm()) {
+                best = Some((e, start.to_vec()));
+            }
         }
-        self.im.cells.positions = best_positions;
-        Ok(best)
+        let (eval, positions) = best.expect("the step's start was evaluated");
+        if trace() {
+            eprintln!("implicit elastic: predictor max |R| {:.3e} µm", eval.max_norm());
+        }
+        self.im.cells.positions = positions;
+        Ok(eval)
     }
 
     /// Newton with a halving line search from `eval` (the residual at the present positions)
@@ -336,7 +347,7 @@ impl Coupled<'_> {
             stats.newton += 1;
             newton += 1;
             let krylov = stats.krylov;
-            let eta = forcing(eval.norm(), previous);
+            let eta = forcing(eval.norm(), eval.max_norm(), tol, previous);
             previous = Some((eval.norm(), eta));
             let delta = self.newton_direction(t, (start, &eval), h, (eta, tol), stats)?;
             let found = self.line_search(t, (start, v0), &eval, &delta, (h, tol), stats);
