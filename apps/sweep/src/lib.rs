@@ -210,14 +210,14 @@ pub fn cases(args: &Options) -> Result<Vec<Case>> {
             c.scene.time.dt_s *= f;
             c.label = format!("{}-dt{f}", c.label);
         }
-        if c.settled {
-            c.scene.time.elastic_preconditioner = c.scene.time.dt_s > PRECONDITION_ABOVE_S;
-        }
         if let Some(t) = args.end_time {
             anyhow::ensure!(t > 0.0 && t.is_finite(), "--end-time must be positive, got {t}");
             c.scene.time.end_s = t;
             c.scene.time.dt_s = c.scene.time.dt_s.min(t);
             c.scene.time.average_from_s = c.scene.time.average_from_s.min(0.5 * t);
+        }
+        if c.settled {
+            c.scene.time.elastic_preconditioner = c.scene.time.dt_s > PRECONDITION_ABOVE_S;
         }
         c.scene.validate().with_context(|| format!("case {}", c.label))?;
     }

@@ -27,6 +27,21 @@ pub struct SplitMemory {
 }
 
 impl SplitMemory {
+    /// Refuses a depth beyond the splits a step may take (a checkpoint's, `field`).
+    pub(super) fn checked(self, field: &str) -> Result<Self, crate::CoreError> {
+        if self.depth > super::elastic_step::MAX_SPLITS {
+            return Err(crate::CoreError::invalid(
+                field,
+                format!(
+                    "split depth {} exceeds the most a step takes, {}",
+                    self.depth,
+                    super::elastic_step::MAX_SPLITS
+                ),
+            ));
+        }
+        Ok(self)
+    }
+
     /// After a step that started at `self.depth` and reached `reached`.
     pub(super) fn after(self, reached: u32) -> Self {
         if reached > self.depth {
@@ -34,30 +49,27 @@ impl SplitMemory {
         } else if self.calm + 1 >= GROW_AFTER && self.depth > 0 {
             Self { depth: self.depth - 1, calm: 0 }
         } else {
-            Self { depth: self.depth, calm: self.calm + 1 }
+            Self { depth: self.depth, calm: self.calm.saturating_add(1) }
         }
     }
 }
 
 /// The inexact Newton forcing term (Eisenstat & Walker 1996, choice 2): the relative GMRES
-/// tolerance `η_k = 0.9 (‖R_k‖/‖R_{k−1}‖)²`, kept at least `0.9 η_{k−1}²` where that exceeds 0.1
-/// (no sudden tightening), between [`KRYLOV_TOL`] and [`KRYLOV_TOL_MAX`]. Far from the solution
+/// tolerance `η_k = 0.9 (‖R_k‖/‖R_{k−1}‖)²` between [`KRYLOV_TOL`] and [`KRYLOV_TOL_MAX`] (their
+/// safeguard against sudden tightening, `η_k ≥ 0.9 η_{k−1}²` where that exceeds 0.1, cannot act
+/// below a cap of 0.1). Far from the solution
 /// GMRES stops early; near it, quadratic convergence asks for the tight tolerance. The first
 /// iteration (`previous` = `None`) is tight where a tight solve alone can meet Newton's
 /// tolerance (`max |R_0| ≤ tol / KRYLOV_TOL`): a single cell's steps then take one Newton
 /// iteration (measured on the dt test's capsule at 1 ms, 30 steps: 13.8 Stokes solves a step, 19.2
 /// starting loose, 12 before these tolerances), an attracting doublet's (`max |R_0|` 1e4 times
 /// `tol`) start loose.
-pub(super) fn forcing(norm: f64, max_norm: f64, tol: f64, previous: Option<(f64, f64)>) -> f64 {
-    let Some((prev_norm, prev_eta)) = previous else {
-        return if max_norm * KRYLOV_TOL <= tol { KRYLOV_TOL } else { KRYLOV_TOL_MAX };
-    };
-    let mut eta = 0.9 * (norm / prev_norm).powi(2);
-    let floor = 0.9 * prev_eta * prev_eta;
-    if floor > 0.1 {
-        eta = eta.max(floor);
+pub(super) fn forcing(norm: f64, max_norm: f64, tol: f64, previous: Option<f64>) -> f64 {
+    match previous {
+        None if max_norm * KRYLOV_TOL <= tol => KRYLOV_TOL,
+        None => KRYLOV_TOL_MAX,
+        Some(prev_norm) => (0.9 * (norm / prev_norm).powi(2)).clamp(KRYLOV_TOL, KRYLOV_TOL_MAX),
     }
-    eta.clamp(KRYLOV_TOL, KRYLOV_TOL_MAX)
 }
 
 #[cfg(test)]
@@ -78,6 +90,11 @@ mod tests {
         assert_eq!(SplitMemory { depth: 1, calm: 3 }.after(3), SplitMemory { depth: 3, calm: 0 });
         // whole steps stay whole
         assert_eq!(SplitMemory::default().after(0).depth, 0);
+        // a checkpoint's depth beyond the most splits a step takes is refused, naming the field
+        let deep = SplitMemory { depth: 40, calm: 0 };
+        let e = deep.checked("checkpoint.elastic_split").unwrap_err().to_string();
+        assert!(e.contains("checkpoint.elastic_split"), "{e}");
+        assert!(SplitMemory { depth: 3, calm: 1 }.checked("x").is_ok());
     }
 
     #[test]
@@ -88,12 +105,10 @@ mod tests {
         assert_eq!(forcing(1.0, 1e-3, tol, None), KRYLOV_TOL);
         let later = |norm: f64, previous| forcing(norm, norm, tol, Some(previous));
         // quadratic convergence (residual 1e-2 → 1e-4) asks for the tightest tolerance
-        assert_eq!(later(1e-4, (1e-2, 0.05)), KRYLOV_TOL);
+        assert_eq!(later(1e-4, 1e-2), KRYLOV_TOL);
         // a slow iteration stays loose
-        assert_eq!(later(0.9, (1.0, 0.1)), KRYLOV_TOL_MAX);
-        let mid = later(0.1, (1.0, 0.1));
+        assert_eq!(later(0.9, 1.0), KRYLOV_TOL_MAX);
+        let mid = later(0.1, 1.0);
         assert!((mid - 9e-3).abs() < 1e-12, "{mid}");
-        // no sudden tightening after a loose solve: at least 0.9 η² when that exceeds 0.1
-        assert!(later(1e-3, (1.0, 0.5)) >= 0.1 - 1e-12);
     }
 }

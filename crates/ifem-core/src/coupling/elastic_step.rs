@@ -70,7 +70,7 @@ const MAX_UPDATES: usize = 10;
 /// Most halvings of a step whose Newton iteration fails: the step is then taken as up to
 /// 2^MAX_SPLITS sub-steps (a membrane snapping into an adhesive well moves on a time scale
 /// µ/(2βD_e) ~ 10 µs, far below a millisecond step; afterwards the step grows back).
-const MAX_SPLITS: u32 = 10;
+pub(super) const MAX_SPLITS: u32 = 10;
 
 /// What an implicit elastic step did.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -83,7 +83,8 @@ pub struct ElasticStats {
     pub stokes_solves: usize,
     /// Final max |R| (µm).
     pub residual: f64,
-    /// Sub-steps the step was taken in (1 unless Newton failed on the whole step).
+    /// Sub-steps the step was taken in (1 unless Newton failed on the whole step, or the split
+    /// memory started it split).
     pub substeps: usize,
 }
 
@@ -282,10 +283,10 @@ impl Coupled<'_> {
         Ok((Substep::new((viscosity, flow_rate), field, eval.velocity, eval.forces, eval.spins), stats))
     }
 
-    /// Newton's start: the motion with the last step's particle velocities where its residual
-    /// is below the cell-free motion's displacement in the step (one Stokes solve); otherwise,
-    /// of it, the step's start and the cell-free motion, the one with the smallest residual
-    /// (two more). In a stiff contact (an attraction's time scale µ/(2βD_e) ~ 10 µs against a
+    /// Newton's start: the first of the motion with the last step's particle velocities and the
+    /// cell-free motion whose residual is below the cell-free motion's displacement in the step
+    /// (one Stokes solve each); where neither is, the one with the smallest residual of them and
+    /// the step's start. In a stiff contact (an attraction's time scale µ/(2βD_e) ~ 10 µs against a
     /// millisecond step) either motion can move the zipped faces far out of their balance: at
     /// 5 1/s with the settled doublet their residuals were 3–80 times the start's.
     fn predict(
@@ -314,12 +315,16 @@ impl Coupled<'_> {
         }
         if best.as_ref().is_none_or(|(b, _)| b.max_norm() > scale) {
             self.im.cells.positions = start.to_vec();
-            let e = self.evaluate(t, start, v0, h, stats)?;
-            if best.as_ref().is_none_or(|(b, _)| e.max_norm() < b.max_norm()) {
-                best = Some((e, start.to_vec()));
+            match self.evaluate(t, start, v0, h, stats) {
+                Ok(e) if best.as_ref().is_none_or(|(b, _)| e.max_norm() < b.max_norm()) => {
+                    best = Some((e, start.to_vec()));
+                }
+                // the step fails only where no start could be evaluated
+                Err(e) if best.is_none() => return Err(e),
+                _ => {}
             }
         }
-        let (eval, positions) = best.expect("the step's start was evaluated");
+        let (eval, positions) = best.expect("a start was evaluated");
         if trace() {
             eprintln!("implicit elastic: predictor max |R| {:.3e} µm", eval.max_norm());
         }
@@ -348,7 +353,7 @@ impl Coupled<'_> {
             newton += 1;
             let krylov = stats.krylov;
             let eta = forcing(eval.norm(), eval.max_norm(), tol, previous);
-            previous = Some((eval.norm(), eta));
+            previous = Some(eval.norm());
             let delta = self.newton_direction(t, (start, &eval), h, (eta, tol), stats)?;
             let found = self.line_search(t, (start, v0), &eval, &delta, (h, tol), stats);
             let s;

@@ -387,6 +387,7 @@ impl Simulation {
             ));
         }
         if let Some(im) = self.immersed.as_mut() {
+            let split = s.elastic_split.checked("checkpoint.elastic_split")?;
             let n = im.cells.model.n_nodes();
             for (c, x) in s.positions.iter().enumerate() {
                 if x.len() != n {
@@ -412,7 +413,7 @@ impl Simulation {
                 im.cells.set_multipliers(&s.multipliers)?;
             }
             im.last_velocity = s.particle_velocities.clone();
-            im.split_memory = s.elastic_split;
+            im.split_memory = split;
             im.alpha = s.stiffening;
             im.explicit_substeps = s.explicit_substeps;
             im.last_lambda = s.stability_number;
