@@ -54,6 +54,22 @@ fn physiological_cases_are_the_doublet_in_plasma_at_equal_strain_per_step() {
     }
 }
 
+#[test]
+fn deforming_cases_with_long_steps_are_preconditioned() {
+    let all = cases(&options(Cells::Physiological, None)).unwrap();
+    // 0.5 and 1.6 1/s: steps of 20 and 6.25 ms; 5, 16, 50 1/s: 2 ms and below
+    let on: Vec<bool> = all.iter().map(|c| c.scene.time.elastic_preconditioner).collect();
+    assert_eq!(on, [true, true, false, false, false]);
+    // decided on the step the case runs with: halved, 1.6 1/s (3.1 ms) keeps it, --end-time caps it
+    let half = cases(&Options { dt_factor: Some(0.5), ..options(Cells::Physiological, None) }).unwrap();
+    assert!(half[1].scene.time.elastic_preconditioner && !half[2].scene.time.elastic_preconditioner);
+    let short = cases(&Options { end_time: Some(2e-3), ..options(Cells::Physiological, None) }).unwrap();
+    assert!(short.iter().all(|c| !c.scene.time.elastic_preconditioner));
+    // the rigid cells have no elastic step to precondition
+    let rigid = cases(&options(Cells::Physiological, Some(Holding::Markers))).unwrap();
+    assert!(rigid.iter().all(|c| !c.scene.time.elastic_preconditioner));
+}
+
 /// A small box with one physiological cell (400 particles) at `rate`.
 fn small(rate: f64) -> Scene {
     Scene::from_toml(&format!(

@@ -345,13 +345,14 @@ impl CellSet {
                     model.surface_positions(&sc).into_iter().map(|p| p.coords).collect()
                 })
                 .collect();
-            let mut da = Vec::with_capacity(jac.n_nodes);
-            for (surface, d) in k.surfaces.iter().zip(&ds) {
-                da.extend(model.membrane.surface_area_derivative(surface, d)?);
-            }
             let ss: Vec<[f64; 3]> = ds.iter().flatten().map(|v| [v.x, v.y, v.z]).collect();
             let mut js = jac.apply(&ss)?;
+            // the area part, where the surfaces were kept (not for rigid motions)
             if !k.surfaces.is_empty() {
+                let mut da = Vec::with_capacity(jac.n_nodes);
+                for (surface, d) in k.surfaces.iter().zip(&ds) {
+                    da.extend(model.membrane.surface_area_derivative(surface, d)?);
+                }
                 for (a, b) in js.iter_mut().zip(jac.apply_areas(&da)?) {
                     (0..3).for_each(|d| a[d] += b[d]);
                 }
