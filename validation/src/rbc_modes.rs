@@ -16,19 +16,23 @@
 //!
 //! Set-up: the preset's cell (Evans–Fung, R0 = 3.91 µm, G_s = 5.3 µN/m, global area and volume
 //! constraints), 600 particles, its disc axis along the shear gradient y (the disc lying in the
-//! flow), in a 24 × 20 × 12 µm box on 24 × 20 × 12 elements (h = 1 µm); γ̇ = 10 1/s, the viscosity
-//! set for each shear stress; implicit elastic step, dt = 2 ms (a strain of 0.02 a step), 20
-//! strain units (one tumble of a rigid disc of the cell's aspect ratio takes about 23). The mesh
-//! study: on 32 × 28 × 16 elements (h = 0.75 µm) the stresses from one below the bracket found at
-//! h = 1 µm to its top run again, and the transition counts only if the bracket is the same there.
+//! flow), in a 24 × 20 × 12 µm box; γ̇ = 10 1/s, the viscosity set for each shear stress;
+//! implicit elastic step, dt = 2 ms (a strain of 0.02 a step), 20 strain units (one tumble of a
+//! rigid disc of the cell's aspect ratio takes about 23). Every stress runs on 32 × 28 × 16
+//! elements (h = 0.75 µm). The mesh study: the stresses of the bracket found there (its bottom,
+//! its top and any between) run again on 48 × 40 × 24 elements (h = 0.5 µm), and the transition
+//! counts only if the bracket is the same there. A run stops once the shape has turned past 135°
+//! (tumbling, whatever follows).
 //!
 //! History of the stresses (stated, not tuned): the first run (2026-12-20, h = 1.5 µm) had
 //! 0.01–0.3 Pa as planned and found every cell tumbling; 1 Pa, added then, tumbled too. On
 //! 2026-12-23 single runs at h = 1 µm found tumbling at 3 Pa and tank-treading at 10 Pa, and
 //! 1 Pa tumbling at h = 1 and 0.75 µm; 3, 5 and 10 Pa were added and the mesh refined to h = 1 µm.
 //! The first run of that set found the transition between 3 and 10 Pa at h = 1 µm and 3 Pa
-//! tank-treading at h = 0.75 µm: the mesh check became a mesh study (below), and 0.01 Pa (Ca =
-//! 0.007, tumbling in every run, and the dearest run: 30 Stokes solves a step) was dropped.
+//! tank-treading at h = 0.75 µm: the mesh check became a mesh study, and 0.01 Pa (Ca =
+//! 0.007, tumbling in every run, and the dearest run: 30 Stokes solves a step) was dropped. Its
+//! run (2026-12-23) put the transition between 3 and 10 Pa (5 Pa intermediate) at h = 1 µm and
+//! between 1 and 3 Pa at h = 0.75 µm, so the study moved one mesh finer: 0.75 and 0.5 µm.
 //!
 //! How a run is judged, from the disc's shape and its material: the shape's axis is the longest
 //! direction in the shear plane of the equivalent ellipsoid
@@ -61,13 +65,17 @@ const REFERENCE: f64 = 0.1;
 const FACTOR: f64 = 3.0;
 /// Particles of the cell.
 const NODES: usize = 600;
-/// Box (µm), its elements, and the finer elements of the mesh check.
+/// Box (µm), its elements (h = 0.75 µm), and the finer elements of the mesh study (h = 0.5 µm).
 const SIZE: [f64; 3] = [24.0, 20.0, 12.0];
-const ELEMENTS: [usize; 3] = [24, 20, 12];
-const CHECK_ELEMENTS: [usize; 3] = [32, 28, 16];
+const ELEMENTS: [usize; 3] = [32, 28, 16];
+const CHECK_ELEMENTS: [usize; 3] = [48, 40, 24];
 /// Step (s) and strain units run.
 const DT: f64 = 2e-3;
 const STRAIN: f64 = 20.0;
+/// Steps between a run's progress lines (a strain of 2).
+const PROGRESS: usize = 100;
+/// The shape's turn (rad) past which a run is tumbling.
+const TUMBLED: f64 = 0.75 * PI;
 
 /// How a cell moved.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -92,6 +100,8 @@ struct Run {
     stress: f64,
     /// (strain, shape angle, material angle).
     angles: Vec<(f64, f64, f64)>,
+    /// The strain at which the shape turned past [`TUMBLED`] and the run stopped.
+    tumbled_at: Option<f64>,
     seconds: f64,
     solves_per_step: f64,
     max_volume_drift: f64,
@@ -137,18 +147,36 @@ fn run(stress: f64, elements: [usize; 3]) -> Result<Run> {
     let mut out = vec![(0.0, s0, m0)];
     let steps = (STRAIN / (RATE * DT)).round() as usize;
     let mut drift = 0.0f64;
+    let mut tumbled_at = None;
     for k in 1..=steps {
         let r = sim.step()?;
         drift = r.relative_volumes.iter().fold(drift, |m, v| m.max((v - 1.0).abs()));
         let (s, m) = angles(&model, &x(&sim));
         let &(_, ps, pm) = out.last().expect("start");
-        out.push((k as f64 * RATE * DT, unwrap(s, ps, PI), unwrap(m, pm, 2.0 * PI)));
+        let strain = k as f64 * RATE * DT;
+        let s = unwrap(s, ps, PI);
+        out.push((strain, s, unwrap(m, pm, 2.0 * PI)));
+        if (s - s0).abs() > TUMBLED {
+            tumbled_at = Some(strain);
+            break;
+        }
+        if k % PROGRESS == 0 {
+            eprintln!(
+                "modes:   µγ̇ = {stress} Pa on {}×{}×{} elements: strain {strain:.0} of {STRAIN}, shape turned {:.0}°, {:.0} s",
+                elements[0],
+                elements[1],
+                elements[2],
+                (s - s0).to_degrees(),
+                t0.elapsed().as_secs_f64()
+            );
+        }
     }
     Ok(Run {
         stress,
-        angles: out,
+        tumbled_at,
         seconds: t0.elapsed().as_secs_f64(),
-        solves_per_step: sim.counters.fluid_solves as f64 / steps as f64,
+        solves_per_step: sim.counters.fluid_solves as f64 / (out.len() - 1) as f64,
+        angles: out,
         max_volume_drift: drift,
     })
 }
@@ -166,8 +194,8 @@ impl Run {
     }
 
     fn mode(&self) -> Mode {
-        let (whole, shape, material) = self.turns();
-        if whole > 0.75 * PI {
+        let (_, shape, material) = self.turns();
+        if self.tumbled_at.is_some() {
             Mode::Tumbling
         } else if shape < 0.25 * PI && material > 0.5 * PI {
             Mode::TankTreading
@@ -177,32 +205,41 @@ impl Run {
     }
 }
 
-/// Runs the cases `(stress, elements)` side by side, one per core (as the sweep runs its
-/// cases), each with a progress line; the runs in the order given.
+/// Runs the cases `(stress, elements)` side by side, one per core, each with a progress line;
+/// the runs in the order given. The cases are taken from a queue, the highest stress first
+/// (tank-treading runs go the whole strain, tumbling ones stop early), so that the dearest
+/// runs start first; a bridged iterator keeps one long job per thread, so a thread waiting
+/// inside a run's parallel loop never takes up a whole other run.
 fn run_all(cases: &[(f64, [usize; 3])]) -> Result<Vec<Run>> {
     use rayon::prelude::*;
     let jobs = std::thread::available_parallelism().map_or(1, |n| n.get()).min(cases.len());
     let pool = rayon::ThreadPoolBuilder::new().num_threads(jobs).build()?;
-    pool.install(|| {
-        cases
-            .par_iter()
-            .enumerate()
-            .map(|(k, &(stress, e))| {
+    let mut order: Vec<usize> = (0..cases.len()).collect();
+    order.sort_by(|&a, &b| cases[b].0.total_cmp(&cases[a].0));
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let mut runs: Vec<(usize, Run)> = pool.install(|| {
+        order
+            .into_iter()
+            .par_bridge()
+            .map(|k| {
+                let (stress, e) = cases[k];
                 let r = run(stress, e)?;
+                let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
                 eprintln!(
-                    "modes: µγ̇ = {stress} Pa on {}×{}×{} elements: {} ({:.0} s; {} of {})",
+                    "modes: µγ̇ = {stress} Pa on {}×{}×{} elements: {} ({:.0} s; {n} of {} done)",
                     e[0],
                     e[1],
                     e[2],
                     r.mode().name(),
                     r.seconds,
-                    k + 1,
                     cases.len()
                 );
-                Ok(r)
+                Ok((k, r))
             })
-            .collect()
-    })
+            .collect::<Result<_>>()
+    })?;
+    runs.sort_by_key(|(k, _)| *k);
+    Ok(runs.into_iter().map(|(_, r)| r).collect())
 }
 
 /// The bracketing pair (last tumbling, first tank-treading) of runs with `modes` in rising
@@ -237,23 +274,30 @@ fn describe(stresses: &[f64], modes: &[Mode]) -> String {
 /// One line of the report for a run.
 fn row(r: &Run, cell: &PhysiologicalCell) -> String {
     let (whole, shape, material) = r.turns();
+    let motion = match r.tumbled_at {
+        Some(strain) => {
+            format!("shape past {:.0}° at strain {strain:.1}, run stopped there", TUMBLED.to_degrees())
+        }
+        None => format!(
+            "shape turned {:.0}° at most; second half: shape {:.0}°, material {:.0}°",
+            whole.to_degrees(),
+            shape.to_degrees(),
+            material.to_degrees()
+        ),
+    };
     format!(
-        "µγ̇ = {} Pa (Ca = {:.3}): {} (shape turned {:.0}° at most; second half: shape {:.0}°, material {:.0}°; \
-         max |ΔV/V| {:.1e}; {:.1} Stokes solves/step, {:.0} s)",
+        "µγ̇ = {} Pa (Ca = {:.3}): {} ({motion}; max |ΔV/V| {:.1e}; {:.1} Stokes solves/step, {:.0} s)",
         r.stress,
         r.stress * cell.shape.radius / cell.shear_modulus_2d,
         r.mode().name(),
-        whole.to_degrees(),
-        shape.to_degrees(),
-        material.to_degrees(),
         r.max_volume_drift,
         r.solves_per_step,
         r.seconds
     )
 }
 
-/// The cases (full run only: six runs of 1,000 steps and the mesh study's three or so, about
-/// 50 minutes on 2 cores), and the plot of the shape's angle against strain in `out/rbc_modes.png`.
+/// The cases (full run only: six runs of up to 1,000 steps at h = 0.75 µm, about 30 minutes on
+/// 2 cores, then the mesh study's two or so at h = 0.5 µm, 4–6 s a step: about 1.5 hours), and the plot of the shape's angle against strain in `out/rbc_modes.png`.
 pub fn cases(quick: bool, out: &Path) -> Result<Vec<Case>> {
     if quick {
         return Ok(Vec::new());
@@ -264,24 +308,24 @@ pub fn cases(quick: bool, out: &Path) -> Result<Vec<Case>> {
     let modes: Vec<Mode> = runs.iter().map(Run::mode).collect();
     let rows: Vec<String> = runs.iter().map(|r| row(r, &cell)).collect();
     let main_bracket = bracket(&modes);
-    // the mesh study: from one below the bracket to its top again on the finer mesh, whose
-    // bracket must bound the same stresses
-    let (fine_rows, fine_describe, kept) = match main_bracket {
+    // the mesh study: the bracket's stresses again on the finer mesh, whose bracket must bound
+    // the same stresses
+    let (finer, fine_describe, kept) = match main_bracket {
         Some((a, b)) => {
-            let stresses = &STRESSES[a.saturating_sub(1)..=b];
+            let stresses = &STRESSES[a..=b];
             let cases: Vec<_> = stresses.iter().map(|&s| (s, CHECK_ELEMENTS)).collect();
             let finer = run_all(&cases)?;
             let fine_modes: Vec<Mode> = finer.iter().map(Run::mode).collect();
-            let rows = finer.iter().map(|r| row(r, &cell)).collect::<Vec<_>>().join("; ");
             let same = bracket(&fine_modes)
                 .is_some_and(|(fa, fb)| stresses[fa] == STRESSES[a] && stresses[fb] == STRESSES[b]);
-            (rows, describe(stresses, &fine_modes), same)
+            (finer, describe(stresses, &fine_modes), same)
         }
-        None => ("not run (no bracket on the first mesh)".to_string(), "not measured".to_string(), false),
+        None => (Vec::new(), "not measured (no bracket on the first mesh)".to_string(), false),
     };
+    let fine_rows = finer.iter().map(|r| row(r, &cell)).collect::<Vec<_>>().join("; ");
     let measured = main_bracket.map_or(f64::NAN, |(a, b)| (STRESSES[a] * STRESSES[b]).sqrt());
     let pass = kept && (REFERENCE / FACTOR..=REFERENCE * FACTOR).contains(&measured);
-    plot(&runs, &modes, &out.join("rbc_modes.png"))?;
+    plot(&runs, &finer, &out.join("rbc_modes.png"))?;
     let e = ELEMENTS;
     let c = CHECK_ELEMENTS;
     Ok(vec![Case {
@@ -323,24 +367,25 @@ pub fn cases(quick: bool, out: &Path) -> Result<Vec<Case>> {
     }])
 }
 
-fn plot(runs: &[Run], modes: &[Mode], path: &Path) -> Result<()> {
+fn plot(runs: &[Run], finer: &[Run], path: &Path) -> Result<()> {
+    let curve = |r: &Run, mesh: &str, style: Style| {
+        let pts: Vec<(f64, f64)> =
+            r.angles.iter().map(|a| (a.0, (a.1 - r.angles[0].1).to_degrees())).collect();
+        Series::new(format!("µγ̇ = {} Pa, h = {mesh} µm: {}", r.stress, r.mode().name()), &pts, style)
+    };
     let series = runs
         .iter()
-        .zip(modes)
-        .map(|(r, m)| {
-            let pts: Vec<(f64, f64)> =
-                r.angles.iter().map(|a| (a.0, (a.1 - r.angles[0].1).to_degrees())).collect();
-            Series::new(format!("µγ̇ = {} Pa: {}", r.stress, m.name()), &pts, Style::Line)
-        })
+        .map(|r| curve(r, "0.75", Style::Line))
+        .chain(finer.iter().map(|r| curve(r, "0.5", Style::Dashed)))
         .collect();
     let fig = Figure {
         title: "red cell in shear: the disc's turn against strain".into(),
-        caption: "physiological preset (G_s = 5.3 µN/m), 600 particles, λ = 1, γ̇ = 10 1/s, dt = 2 ms, h = 1 µm".into(),
+        caption: "physiological preset (G_s = 5.3 µN/m), 600 particles, λ = 1, γ̇ = 10 1/s, dt = 2 ms; h = 0.75 µm (lines) and 0.5 µm (dashed)".into(),
         x_label: "strain γ̇t".into(),
         y_label: "turn of the shape's long axis in the shear plane (°)".into(),
         series,
         notes: vec![
-            "Tumbling: the shape turns past 135°. Tank-treading: it stays within 45° over the second half while the membrane turns."
+            "Tumbling: the shape turns past 135° (the run stops there). Tank-treading: it stays within 45° over the second half while the membrane turns."
                 .into(),
         ],
     };
@@ -361,6 +406,29 @@ mod tests {
         assert!(describe(&[1.0, 3.0], &[Tumbling, TankTreading]).starts_with("between 1 and 3 Pa"));
         assert!(describe(&[1.0, 3.0], &[Intermediate, TankTreading]).starts_with("below 1 Pa"));
         assert!(describe(&[1.0, 3.0], &[Tumbling, Intermediate]).starts_with("above 3 Pa"));
+    }
+
+    /// A run whose shape and material angles (degrees) follow `f` of the strain over 20 units.
+    fn synthetic(f: impl Fn(f64) -> (f64, f64), tumbled_at: Option<f64>) -> Run {
+        let angles = (0..=100)
+            .map(|k| 0.2 * k as f64)
+            .map(|g| (g, f(g).0.to_radians(), f(g).1.to_radians()))
+            .collect();
+        Run { stress: 1.0, angles, tumbled_at, seconds: 0.0, solves_per_step: 0.0, max_volume_drift: 0.0 }
+    }
+
+    #[test]
+    fn a_run_is_judged_by_its_shape_and_its_material() {
+        // stopped past 135°: tumbling, whatever the angles so far
+        assert_eq!(synthetic(|g| (7.0 * g, 7.0 * g), Some(19.4)).mode(), Mode::Tumbling);
+        // the shape swings by ±10° while the membrane goes round: tank-treading
+        let tt = synthetic(|g| (10.0 * g.sin(), -30.0 * g), None);
+        assert_eq!(tt.mode(), Mode::TankTreading);
+        // the shape swings over 60° in the second half: intermediate, not tank-treading
+        assert_eq!(synthetic(|g| (30.0 * g.sin(), -30.0 * g), None).mode(), Mode::Intermediate);
+        // a shape that holds still with a membrane that does not turn: intermediate
+        assert_eq!(synthetic(|_| (5.0, 0.0), None).mode(), Mode::Intermediate);
+        assert!(row(&tt, &PhysiologicalCell::default()).contains("material 300°"));
     }
 
     #[test]
