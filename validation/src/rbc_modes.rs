@@ -296,8 +296,9 @@ fn row(r: &Run, cell: &PhysiologicalCell) -> String {
     )
 }
 
-/// The cases (full run only: six runs of up to 1,000 steps at h = 0.75 µm, about 30 minutes on
-/// 2 cores, then the mesh study's two or so at h = 0.5 µm, 4–6 s a step: about 1.5 hours), and the plot of the shape's angle against strain in `out/rbc_modes.png`.
+/// The cases (full run only: six runs of up to 1,000 steps at h = 0.75 µm, 33 minutes on 2 cores
+/// on 2026-12-23, then the mesh study's two or so at h = 0.5 µm, 3.3–4.6 s a step: 66 minutes),
+/// and the plot of the shape's angle against strain in `out/rbc_modes.png`.
 pub fn cases(quick: bool, out: &Path) -> Result<Vec<Case>> {
     if quick {
         return Ok(Vec::new());
