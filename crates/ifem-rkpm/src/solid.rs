@@ -11,7 +11,7 @@
 
 use crate::error::{Result, RkpmError, invalid};
 use crate::integration::SmoothedGradients;
-use crate::material::Material;
+use crate::material::{Material, Prestrained};
 use nalgebra::{Matrix3, Point3, SMatrix, Vector3};
 use rayon::prelude::*;
 
@@ -77,6 +77,8 @@ pub struct MeshfreeSolid {
     node_cells: Vec<(usize, usize)>,
     pattern_ptr: Vec<usize>,
     pattern_cols: Vec<usize>,
+    /// Each cell's map F₀ to the stress-free state, if that is not the reference.
+    stress_free: Option<Vec<Matrix3<f64>>>,
 }
 
 impl MeshfreeSolid {
@@ -121,7 +123,15 @@ impl MeshfreeSolid {
             pattern_cols.extend(r);
             pattern_ptr.push(pattern_cols.len());
         }
-        Ok(MeshfreeSolid { reference, grads, node_ptr, node_cells, pattern_ptr, pattern_cols })
+        Ok(MeshfreeSolid {
+            reference,
+            grads,
+            node_ptr,
+            node_cells,
+            pattern_ptr,
+            pattern_cols,
+            stress_free: None,
+        })
     }
 
     /// Number of nodes.
@@ -162,6 +172,39 @@ impl MeshfreeSolid {
         idx.iter().zip(b).map(|(&i, bi)| x[i].coords * bi.transpose()).sum()
     }
 
+    /// Makes `x_s` (one position per node) the stress-free state: each cell's material is then
+    /// measured from F₀_L = F̃_L(x_s) ([`Prestrained`]), so the solid is unstressed at `x_s` and
+    /// prestressed in its reference configuration. `None` makes the reference stress-free again.
+    pub fn set_stress_free(&mut self, x_s: Option<&[Point3<f64>]>) -> Result<()> {
+        self.stress_free = match x_s {
+            None => None,
+            Some(x_s) => {
+                self.check_len(x_s)?;
+                let maps = (0..self.n_cells()).map(|l| self.checked_f(x_s, l)).collect::<Result<Vec<_>>>();
+                Some(
+                    maps.map_err(|e| {
+                        invalid("stress_free", format!("the stress-free state is inverted: {e}"))
+                    })?,
+                )
+            }
+        };
+        Ok(())
+    }
+
+    /// Calls `f` with cell L's material: `m` itself, or `m` measured from the cell's stress-free
+    /// state.
+    fn with_material<M: Material, T>(
+        &self,
+        m: &M,
+        l: usize,
+        f: impl FnOnce(&dyn Material) -> T,
+    ) -> Result<T> {
+        Ok(match &self.stress_free {
+            None => f(m),
+            Some(maps) => f(&Prestrained::new(m, &maps[l])?),
+        })
+    }
+
     fn checked_f(&self, x: &[Point3<f64>], l: usize) -> Result<Matrix3<f64>> {
         let f = self.deformation_gradient(x, l);
         let j = f.determinant();
@@ -174,14 +217,12 @@ impl MeshfreeSolid {
     /// Strain energy E = Σ_L V_L W(F̃_L) (pN·µm = aJ).
     pub fn energy<M: Material>(&self, m: &M, x: &[Point3<f64>], par: Parallelism) -> Result<f64> {
         self.check_len(x)?;
-        let e: Result<Vec<f64>> =
-            map_collect(
-                par,
-                self.n_cells(),
-                |l| Ok(self.grads.volumes[l] * m.energy(&self.checked_f(x, l)?)),
-            )
-            .into_iter()
-            .collect();
+        let e: Result<Vec<f64>> = map_collect(par, self.n_cells(), |l| {
+            let f = self.checked_f(x, l)?;
+            self.with_material(m, l, |m| self.grads.volumes[l] * m.energy(&f))
+        })
+        .into_iter()
+        .collect();
         Ok(e?.iter().sum())
     }
 
@@ -193,7 +234,12 @@ impl MeshfreeSolid {
         par: Parallelism,
     ) -> Result<Vec<Matrix3<f64>>> {
         self.check_len(x)?;
-        map_collect(par, self.n_cells(), |l| Ok(m.stress(&self.checked_f(x, l)?))).into_iter().collect()
+        map_collect(par, self.n_cells(), |l| {
+            let f = self.checked_f(x, l)?;
+            self.with_material(m, l, |m| m.stress(&f))
+        })
+        .into_iter()
+        .collect()
     }
 
     /// Internal forces f_I = Σ_L V_L P_L b̃_I(x_L) (pN).
@@ -227,7 +273,8 @@ impl MeshfreeSolid {
     pub fn tangent<M: Material>(&self, m: &M, x: &[Point3<f64>], par: Parallelism) -> Result<BlockSparse> {
         self.check_len(x)?;
         let a: Result<Vec<SMatrix<f64, 9, 9>>> = map_collect(par, self.n_cells(), |l| {
-            Ok(m.tangent(&self.checked_f(x, l)?) * self.grads.volumes[l])
+            let f = self.checked_f(x, l)?;
+            self.with_material(m, l, |m| m.tangent(&f) * self.grads.volumes[l])
         })
         .into_iter()
         .collect();

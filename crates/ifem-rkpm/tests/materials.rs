@@ -1,7 +1,7 @@
-//! Material kernels: P = ∂W/∂F and A = ∂P/∂F by central finite differences, zero stress at
-//! F = I, objectivity (energy invariant under rotation), presets.
+//! Material kernels: P = ∂W/∂F and A = ∂P/∂F by central finite differences (also measured from
+//! a stress-free state that is not the reference), zero stress at F = I, objectivity (energy invariant under rotation), presets.
 
-use ifem_rkpm::material::{Material, MooneyRivlin, NeoHookean, Stiffness, Yeoh};
+use ifem_rkpm::material::{Material, MooneyRivlin, NeoHookean, Prestrained, Stiffness, Yeoh};
 use nalgebra::{Matrix3, Rotation3, Vector3};
 use proptest::prelude::*;
 
@@ -13,6 +13,41 @@ fn materials() -> Vec<(&'static str, Box<dyn Material>)> {
         ("NH + bulk", Box::new(NeoHookean::new(2.0).unwrap().with_bulk_modulus(7.0).unwrap())),
         ("Yeoh + bulk", Box::new(Yeoh::new(1.0, 0.4, 0.7).unwrap().with_bulk_modulus(7.0).unwrap())),
     ]
+}
+
+/// The materials and two of them measured from a stress-free state that is not the reference
+/// (not zero at F = I).
+fn with_prestrained() -> Vec<(&'static str, Box<dyn Material>)> {
+    let mr = MooneyRivlin::new(3.0, 1.5).unwrap().with_bulk_modulus(20.0).unwrap();
+    let nh = NeoHookean::new(2.0).unwrap();
+    let mut all = materials();
+    all.push(("MR + bulk, prestrained", Box::new(Prestrained::new(mr, &stress_free()).unwrap())));
+    all.push(("NH, prestrained", Box::new(Prestrained::new(nh, &stress_free()).unwrap())));
+    all
+}
+
+/// A map to a stress-free state: stretched, sheared and shrunk (det ≈ 0.94).
+fn stress_free() -> Matrix3<f64> {
+    Matrix3::new(1.2, 0.15, -0.05, 0.0, 0.85, 0.1, 0.08, -0.02, 0.93)
+}
+
+#[test]
+fn a_prestrained_material_is_stress_free_at_its_stress_free_state_only() {
+    let m = MooneyRivlin::new(3.0, 1.5).unwrap().with_bulk_modulus(20.0).unwrap();
+    let f0 = stress_free();
+    let p = Prestrained::new(m, &f0).unwrap();
+    assert!(p.energy(&f0).abs() < 1e-12 && p.stress(&f0).norm() < 1e-12);
+    // at the reference it carries the energy of F₀⁻¹ per stress-free volume
+    let w = f0.determinant() * m.energy(&f0.try_inverse().unwrap());
+    assert!(w > 0.1 && (p.energy(&Matrix3::identity()) - w).abs() < 1e-12 * w);
+    assert!(p.stress(&Matrix3::identity()).norm() > 0.1);
+    // the identity map changes nothing
+    let same = Prestrained::new(m, &Matrix3::identity()).unwrap();
+    let f = Matrix3::new(1.1, 0.2, 0.0, -0.1, 0.95, 0.05, 0.0, 0.1, 1.02);
+    assert_eq!(same.stress(&f), m.stress(&f));
+    // an inverted stress-free map is refused, naming the field
+    let e = Prestrained::new(m, &Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, -1.0))).unwrap_err();
+    assert!(e.to_string().contains("stress_free"), "{e}");
 }
 
 fn deformation() -> impl Strategy<Value = Matrix3<f64>> {
@@ -30,7 +65,7 @@ proptest! {
 
     #[test]
     fn stress_is_fd_of_energy_and_tangent_is_fd_of_stress(f in deformation()) {
-        for (name, m) in materials() {
+        for (name, m) in with_prestrained() {
             let p = m.stress(&f);
             let a = m.tangent(&f);
             let h = 1e-6;
@@ -60,7 +95,7 @@ proptest! {
         let ax = Vector3::from(axis);
         prop_assume!(ax.norm() > 1e-3);
         let r = Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(ax), angle).into_inner();
-        for (name, m) in materials() {
+        for (name, m) in with_prestrained() {
             let w = m.energy(&f);
             let wr = m.energy(&(r * f));
             prop_assert!((w - wr).abs() <= 1e-10 * (w.abs() + m.shear_modulus()), "{name}: {w} vs {wr}");

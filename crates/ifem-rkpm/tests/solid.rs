@@ -117,7 +117,46 @@ impl<M: Material> MaterialDyn for M {
 #[test]
 fn force_is_energy_gradient_and_tangent_is_force_gradient() {
     let (solid, h) = block(4, 0.3, 7);
-    let x = random_state(&solid, h, [0.3, -0.2, 1.1, 0.5, 0.1, -0.7], 0.1);
+    check_derivatives(&solid, h);
+}
+
+#[test]
+fn with_a_stress_free_state_force_is_energy_gradient_and_tangent_is_force_gradient() {
+    let (mut solid, h) = block(4, 0.3, 7);
+    let x_s = random_state(&solid, h, [-0.4, 0.6, 0.2, -0.3, 0.2, 0.5], 0.08);
+    solid.set_stress_free(Some(&x_s)).unwrap();
+    check_derivatives(&solid, h);
+}
+
+#[test]
+fn a_solid_is_unstressed_at_its_stress_free_state_and_prestressed_in_its_reference() {
+    let (mut solid, _) = block(5, 0.3, 11);
+    let m = material();
+    let a = Matrix3::new(1.15, 0.1, 0.0, -0.05, 0.9, 0.08, 0.02, 0.0, 0.97);
+    let x_s: Vec<Point3<f64>> = solid.reference().iter().map(|p| Point3::from(a * p.coords)).collect();
+    let reference = solid.reference().to_vec();
+    let unstressed = solid.energy(&m, &reference, Parallelism::Serial).unwrap();
+    solid.set_stress_free(Some(&x_s)).unwrap();
+    let e_s = solid.energy(&m, &x_s, Parallelism::Serial).unwrap();
+    let f_s = solid.internal_force(&m, &x_s, Parallelism::Serial).unwrap();
+    let e_ref = solid.energy(&m, &reference, Parallelism::Serial).unwrap();
+    // the linear map is reproduced exactly, so the prestress energy is V det A W(A⁻¹)
+    let volume: f64 = solid.gradients().volumes.iter().sum();
+    let expected = volume * a.determinant() * m.energy(&a.try_inverse().unwrap());
+    assert!(unstressed.abs() < 1e-12 && e_s.abs() < 1e-12 * expected, "{unstressed} {e_s}");
+    assert!(f_s.iter().all(|f| f.norm() < 1e-12 * expected), "forces at the stress-free state");
+    assert!((e_ref - expected).abs() < 1e-10 * expected, "{e_ref} vs {expected}");
+    // a stress-free state that turns a cell inside out is a named error, and nothing changes
+    let flipped: Vec<Point3<f64>> = reference.iter().map(|p| Point3::new(-p.x, p.y, p.z)).collect();
+    let e = solid.set_stress_free(Some(&flipped)).unwrap_err();
+    assert!(e.to_string().contains("stress_free"), "{e}");
+    assert_eq!(solid.energy(&m, &x_s, Parallelism::Serial).unwrap(), e_s);
+    solid.set_stress_free(None).unwrap();
+    assert_eq!(solid.energy(&m, &reference, Parallelism::Serial).unwrap(), unstressed);
+}
+
+fn check_derivatives(solid: &MeshfreeSolid, h: f64) {
+    let x = random_state(solid, h, [0.3, -0.2, 1.1, 0.5, 0.1, -0.7], 0.1);
     let m = material();
     let f = solid.internal_force(&m, &x, Parallelism::Serial).unwrap();
     let k = solid.tangent(&m, &x, Parallelism::Serial).unwrap();

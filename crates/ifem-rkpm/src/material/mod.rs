@@ -9,10 +9,12 @@
 pub mod invariants;
 pub mod mooney_rivlin;
 pub mod neo_hookean;
+pub mod prestrained;
 pub mod yeoh;
 
 pub use mooney_rivlin::{MooneyRivlin, Stiffness};
 pub use neo_hookean::NeoHookean;
+pub use prestrained::Prestrained;
 pub use yeoh::Yeoh;
 
 use nalgebra::{Matrix3, SMatrix};
@@ -32,6 +34,22 @@ pub trait Material: Send + Sync {
     fn tangent(&self, f: &Matrix3<f64>) -> Tangent;
     /// Small-strain shear modulus μ (Pa), for time-step and stiffness estimates.
     fn shear_modulus(&self) -> f64;
+}
+
+/// A borrowed material is a material (so kernels can wrap one without owning it).
+impl<T: Material + ?Sized> Material for &T {
+    fn energy(&self, f: &Matrix3<f64>) -> f64 {
+        (**self).energy(f)
+    }
+    fn stress(&self, f: &Matrix3<f64>) -> Matrix3<f64> {
+        (**self).stress(f)
+    }
+    fn tangent(&self, f: &Matrix3<f64>) -> Tangent {
+        (**self).tangent(f)
+    }
+    fn shear_modulus(&self) -> f64 {
+        (**self).shear_modulus()
+    }
 }
 
 /// 1 dyn/cm² in Pa (= pN/µm²).
