@@ -77,8 +77,8 @@ pub struct MeshfreeSolid {
     node_cells: Vec<(usize, usize)>,
     pattern_ptr: Vec<usize>,
     pattern_cols: Vec<usize>,
-    /// Each cell's map F₀ to the stress-free state, if that is not the reference.
-    stress_free: Option<Vec<Matrix3<f64>>>,
+    /// Each cell's map F₀ to the stress-free state (inverted once), if that is not the reference.
+    stress_free: Option<Vec<Prestrained<()>>>,
 }
 
 impl MeshfreeSolid {
@@ -176,33 +176,29 @@ impl MeshfreeSolid {
     /// measured from F₀_L = F̃_L(x_s) ([`Prestrained`]), so the solid is unstressed at `x_s` and
     /// prestressed in its reference configuration. `None` makes the reference stress-free again.
     pub fn set_stress_free(&mut self, x_s: Option<&[Point3<f64>]>) -> Result<()> {
-        self.stress_free = match x_s {
-            None => None,
-            Some(x_s) => {
-                self.check_len(x_s)?;
-                let maps = (0..self.n_cells()).map(|l| self.checked_f(x_s, l)).collect::<Result<Vec<_>>>();
-                Some(
-                    maps.map_err(|e| {
+        self.stress_free =
+            match x_s {
+                None => None,
+                Some(x_s) => {
+                    self.check_len(x_s)?;
+                    let maps = (0..self.n_cells())
+                        .map(|l| Prestrained::new((), &self.checked_f(x_s, l)?))
+                        .collect::<Result<Vec<_>>>();
+                    Some(maps.map_err(|e| {
                         invalid("stress_free", format!("the stress-free state is inverted: {e}"))
-                    })?,
-                )
-            }
-        };
+                    })?)
+                }
+            };
         Ok(())
     }
 
     /// Calls `f` with cell L's material: `m` itself, or `m` measured from the cell's stress-free
     /// state.
-    fn with_material<M: Material, T>(
-        &self,
-        m: &M,
-        l: usize,
-        f: impl FnOnce(&dyn Material) -> T,
-    ) -> Result<T> {
-        Ok(match &self.stress_free {
+    fn with_material<M: Material, T>(&self, m: &M, l: usize, f: impl FnOnce(&dyn Material) -> T) -> T {
+        match &self.stress_free {
             None => f(m),
-            Some(maps) => f(&Prestrained::new(m, &maps[l])?),
-        })
+            Some(maps) => f(&maps[l].wrapping(m)),
+        }
     }
 
     fn checked_f(&self, x: &[Point3<f64>], l: usize) -> Result<Matrix3<f64>> {
@@ -219,7 +215,7 @@ impl MeshfreeSolid {
         self.check_len(x)?;
         let e: Result<Vec<f64>> = map_collect(par, self.n_cells(), |l| {
             let f = self.checked_f(x, l)?;
-            self.with_material(m, l, |m| self.grads.volumes[l] * m.energy(&f))
+            Ok(self.with_material(m, l, |m| self.grads.volumes[l] * m.energy(&f)))
         })
         .into_iter()
         .collect();
@@ -236,7 +232,7 @@ impl MeshfreeSolid {
         self.check_len(x)?;
         map_collect(par, self.n_cells(), |l| {
             let f = self.checked_f(x, l)?;
-            self.with_material(m, l, |m| m.stress(&f))
+            Ok(self.with_material(m, l, |m| m.stress(&f)))
         })
         .into_iter()
         .collect()
@@ -274,7 +270,7 @@ impl MeshfreeSolid {
         self.check_len(x)?;
         let a: Result<Vec<SMatrix<f64, 9, 9>>> = map_collect(par, self.n_cells(), |l| {
             let f = self.checked_f(x, l)?;
-            self.with_material(m, l, |m| m.tangent(&f) * self.grads.volumes[l])
+            Ok(self.with_material(m, l, |m| m.tangent(&f) * self.grads.volumes[l]))
         })
         .into_iter()
         .collect();

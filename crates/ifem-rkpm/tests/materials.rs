@@ -1,5 +1,6 @@
 //! Material kernels: P = ∂W/∂F and A = ∂P/∂F by central finite differences (also measured from
-//! a stress-free state that is not the reference), zero stress at F = I, objectivity (energy invariant under rotation), presets.
+//! a stress-free state that is not the reference), zero stress at F = I, objectivity (energy
+//! invariant under rotation), presets.
 
 use ifem_rkpm::material::{Material, MooneyRivlin, NeoHookean, Prestrained, Stiffness, Yeoh};
 use nalgebra::{Matrix3, Rotation3, Vector3};

@@ -28,7 +28,7 @@ pub struct Prestrained<M> {
     volume_ratio: f64,
 }
 
-impl<M: Material> Prestrained<M> {
+impl<M> Prestrained<M> {
     /// `material` with stress-free state X_s = F₀ X; det F₀ must be finite and > 0.
     pub fn new(material: M, stress_free: &Matrix3<f64>) -> Result<Self> {
         let volume_ratio = stress_free.determinant();
@@ -40,6 +40,11 @@ impl<M: Material> Prestrained<M> {
             )
         })?;
         Ok(Prestrained { material, inverse, volume_ratio })
+    }
+
+    /// Another material measured from the same stress-free state (F₀ inverted once).
+    pub fn wrapping<N>(&self, material: N) -> Prestrained<N> {
+        Prestrained { material, inverse: self.inverse, volume_ratio: self.volume_ratio }
     }
 
     /// The elastic deformation F F₀⁻¹.
