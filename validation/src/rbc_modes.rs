@@ -86,10 +86,15 @@ const FACTOR: f64 = 3.0;
 /// Particles of the cell: on 600 the discretization's own barrier to tank-treading was ten
 /// times the skeleton's (module docs); on 3000 it is ~4 aJ.
 const NODES: usize = 3000;
-/// Box (µm), its elements (h = 1 µm), and the finer elements of the mesh study (h = 0.75 µm).
+/// Box (µm).
 const SIZE: [f64; 3] = [24.0, 20.0, 12.0];
-const ELEMENTS: [usize; 3] = [24, 20, 12];
-const CHECK_ELEMENTS: [usize; 3] = [32, 28, 16];
+/// Half width (µm) of the band `|y| < BAND` refined along y: it holds the disc's thickness
+/// (2.4 µm at the rim) at the inclinations of tank-treading.
+const BAND: f64 = 3.0;
+/// The case's mesh: h = 1 µm, and h_y = 1/6 µm in the band (the shell is 0.32 µm thick).
+const MESH: FluidMesh = FluidMesh { elements: [24, 50, 12], ratio: 6.0 };
+/// The mesh study's: h_y = 1/12 µm in the band.
+const CHECK_MESH: FluidMesh = FluidMesh { elements: [24, 86, 12], ratio: 12.0 };
 /// Step (s) and strain units run.
 const DT: f64 = 2e-3;
 const STRAIN: f64 = 20.0;
@@ -97,6 +102,28 @@ const STRAIN: f64 = 20.0;
 const PROGRESS: usize = 100;
 /// The shape's turn (rad) past which a run is tumbling.
 const TUMBLED: f64 = 0.75 * PI;
+
+/// A fluid mesh of the box: its elements, and how much finer along y they are in the band.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct FluidMesh {
+    elements: [usize; 3],
+    /// Element size ratio outside/inside the band.
+    ratio: f64,
+}
+
+impl FluidMesh {
+    /// The element size along y (µm) outside the band and in it.
+    fn h_y(&self) -> (f64, f64) {
+        let outside = (SIZE[1] + (self.ratio - 1.0) * 2.0 * BAND) / self.elements[1] as f64;
+        (outside, outside / self.ratio)
+    }
+
+    /// "24×32×12 elements (h_y = 0.33 µm in the band)".
+    fn label(&self) -> String {
+        let [nx, ny, nz] = self.elements;
+        format!("{nx}×{ny}×{nz} elements (h_y = {:.2} µm in the band)", self.h_y().1)
+    }
+}
 
 /// How a cell moved.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -148,16 +175,16 @@ fn angles(model: &CellModel, x: &[nalgebra::Point3<f64>]) -> (f64, f64) {
     (0.5 * (2.0 * t[(0, 1)]).atan2(t[(0, 0)] - t[(1, 1)]), m.y.atan2(m.x))
 }
 
-fn run(stress: f64, elements: [usize; 3]) -> Result<Run> {
+fn run(stress: f64, mesh: FluidMesh) -> Result<Run> {
     let t0 = std::time::Instant::now();
     let placement = Placement::new([0.5 * SIZE[0], 0.0, 0.0], [0.0, 1.0, 0.0])?;
     let spec = CellSpec::physiological(&PhysiologicalCell::default(), NODES, vec![placement])?;
     let model = spec.model.clone();
     let geometry = ShearBox {
         size: SIZE,
-        elements,
-        band_half_width: 0.0,
-        band_ratio: 1.0,
+        elements: mesh.elements,
+        band_half_width: BAND,
+        band_ratio: mesh.ratio,
         shear_rate: RATE,
         viscosity: stress / RATE,
     };
@@ -183,10 +210,8 @@ fn run(stress: f64, elements: [usize; 3]) -> Result<Run> {
         }
         if k % PROGRESS == 0 {
             eprintln!(
-                "modes:   µγ̇ = {stress} Pa on {}×{}×{} elements: strain {strain:.0} of {STRAIN}, shape turned {:.0}°, {:.0} s",
-                elements[0],
-                elements[1],
-                elements[2],
+                "modes:   µγ̇ = {stress} Pa on {}: strain {strain:.0} of {STRAIN}, shape turned {:.0}°, {:.0} s",
+                mesh.label(),
                 (s - s0).to_degrees(),
                 t0.elapsed().as_secs_f64()
             );
@@ -226,12 +251,12 @@ impl Run {
     }
 }
 
-/// Runs the cases `(stress, elements)` side by side, one per core, each with a progress line;
+/// Runs the cases `(stress, mesh)` side by side, one per core, each with a progress line;
 /// the runs in the order given. The cases are taken from a queue, the highest stress first
 /// (tank-treading runs go the whole strain, tumbling ones stop early), so that the dearest
 /// runs start first; a bridged iterator keeps one long job per thread, so a thread waiting
 /// inside a run's parallel loop never takes up a whole other run.
-fn run_all(cases: &[(f64, [usize; 3])]) -> Result<Vec<Run>> {
+fn run_all(cases: &[(f64, FluidMesh)]) -> Result<Vec<Run>> {
     use rayon::prelude::*;
     let jobs = std::thread::available_parallelism().map_or(1, |n| n.get()).min(cases.len());
     let pool = rayon::ThreadPoolBuilder::new().num_threads(jobs).build()?;
@@ -247,10 +272,8 @@ fn run_all(cases: &[(f64, [usize; 3])]) -> Result<Vec<Run>> {
                 let r = run(stress, e)?;
                 let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
                 eprintln!(
-                    "modes: µγ̇ = {stress} Pa on {}×{}×{} elements: {} ({:.0} s; {n} of {} done)",
-                    e[0],
-                    e[1],
-                    e[2],
+                    "modes: µγ̇ = {stress} Pa on {}: {} ({:.0} s; {n} of {} done)",
+                    e.label(),
                     r.mode().name(),
                     r.seconds,
                     cases.len()
@@ -328,7 +351,7 @@ pub fn cases(quick: bool, out: &Path) -> Result<Vec<Case>> {
     // the shell's barrier to tank-treading, mapped (an upper bound), and its stress E₀/V
     let membrane = ifem_rkpm::cell::Membrane::new(cell.membrane_params(NODES))?;
     let barrier = cell.tank_treading_energy(&membrane, &cell.solid(&membrane)?, 0.5 * PI)?;
-    let main: Vec<(f64, [usize; 3])> = STRESSES.iter().map(|&s| (s, ELEMENTS)).collect();
+    let main: Vec<(f64, FluidMesh)> = STRESSES.iter().map(|&s| (s, MESH)).collect();
     let runs = run_all(&main)?;
     let modes: Vec<Mode> = runs.iter().map(Run::mode).collect();
     let rows: Vec<String> = runs.iter().map(|r| row(r, &cell)).collect();
@@ -338,7 +361,7 @@ pub fn cases(quick: bool, out: &Path) -> Result<Vec<Case>> {
     let (finer, fine_describe, kept) = match main_bracket {
         Some((a, b)) => {
             let stresses = &STRESSES[a..=b];
-            let cases: Vec<_> = stresses.iter().map(|&s| (s, CHECK_ELEMENTS)).collect();
+            let cases: Vec<_> = stresses.iter().map(|&s| (s, CHECK_MESH)).collect();
             let finer = run_all(&cases)?;
             let fine_modes: Vec<Mode> = finer.iter().map(Run::mode).collect();
             let same = bracket(&fine_modes)
@@ -351,8 +374,6 @@ pub fn cases(quick: bool, out: &Path) -> Result<Vec<Case>> {
     let measured = main_bracket.map_or(f64::NAN, |(a, b)| (STRESSES[a] * STRESSES[b]).sqrt());
     let pass = kept && (REFERENCE / FACTOR..=REFERENCE * FACTOR).contains(&measured);
     plot(&runs, &finer, &out.join("rbc_modes.png"))?;
-    let e = ELEMENTS;
-    let c = CHECK_ELEMENTS;
     Ok(vec![Case {
         name: "red cell in shear, tumbling to tank-treading".into(),
         quantity: "shear stress µγ̇ of the transition (Pa), geometric mean of the bracketing runs".into(),
@@ -367,22 +388,18 @@ pub fn cases(quick: bool, out: &Path) -> Result<Vec<Case>> {
         detail: format!(
             "physiological cell (G_s = {} µN/m, t = {} µm), {NODES} particles, disc axis along y at start; \
              barrier to tank-treading E₀ ≤ {barrier:.1} aJ (E₀/V ≤ {:.2} Pa; the shell's energy with its material carried 90° around the disc); \
-             {}×{}×{} µm box on {}×{}×{} elements; γ̇ = {RATE} 1/s; implicit elastic step, dt = {DT} s, {STRAIN} strain units; {}; \
-             transition on this mesh: {}; mesh study on {}×{}×{} elements: {}; transition there: {} ({}); plot rbc_modes.png; parameter set: physiological (not the paper's cells)",
+             {}×{}×{} µm box on {} (h = 1 µm elsewhere; the band |y| < {BAND} µm); γ̇ = {RATE} 1/s; implicit elastic step, dt = {DT} s, {STRAIN} strain units; {}; \
+             transition on this mesh: {}; mesh study on {}: {}; transition there: {} ({}); plot rbc_modes.png; parameter set: physiological (not the paper's cells)",
             cell.shear_modulus_2d,
             cell.thickness,
             barrier / cell.shape.volume(),
             SIZE[0],
             SIZE[1],
             SIZE[2],
-            e[0],
-            e[1],
-            e[2],
+            MESH.label(),
             rows.join("; "),
             describe(&STRESSES, &modes),
-            c[0],
-            c[1],
-            c[2],
+            CHECK_MESH.label(),
             fine_rows,
             fine_describe,
             if kept {
@@ -398,10 +415,10 @@ fn plot(runs: &[Run], finer: &[Run], path: &Path) -> Result<()> {
     let curve = |r: &Run, mesh: &str, style: Style| {
         let pts: Vec<(f64, f64)> =
             r.angles.iter().map(|a| (a.0, (a.1 - r.angles[0].1).to_degrees())).collect();
-        Series::new(format!("µγ̇ = {} Pa, h = {mesh} µm: {}", r.stress, r.mode().name()), &pts, style)
+        Series::new(format!("µγ̇ = {} Pa, h_y = {mesh} µm: {}", r.stress, r.mode().name()), &pts, style)
     };
-    let h = |e: [usize; 3]| format!("{}", SIZE[0] / e[0] as f64);
-    let (coarse, fine) = (h(ELEMENTS), h(CHECK_ELEMENTS));
+    let h = |m: FluidMesh| format!("{:.2}", m.h_y().1);
+    let (coarse, fine) = (h(MESH), h(CHECK_MESH));
     let series = runs
         .iter()
         .map(|r| curve(r, &coarse, Style::Line))
@@ -410,7 +427,7 @@ fn plot(runs: &[Run], finer: &[Run], path: &Path) -> Result<()> {
     let fig = Figure {
         title: "red cell in shear: the disc's turn against strain".into(),
         caption: format!(
-            "physiological preset (G_s = 5.3 µN/m), {NODES} particles, λ = 1, γ̇ = {RATE} 1/s, dt = {} ms; h = {coarse} µm (lines) and {fine} µm (dashed)",
+            "physiological preset (G_s = 5.3 µN/m), {NODES} particles, λ = 1, γ̇ = {RATE} 1/s, dt = {} ms; h = 1 µm, in the band |y| < {BAND} µm h_y = {coarse} µm (lines) and {fine} µm (dashed)",
             DT * 1e3
         ),
         x_label: "strain γ̇t".into(),
@@ -429,6 +446,28 @@ fn plot(runs: &[Run], finer: &[Run], path: &Path) -> Result<()> {
 mod tests {
     use super::*;
     use nalgebra::{Point3, Rotation3, Vector3};
+
+    #[test]
+    fn the_meshes_are_1_um_outside_the_band_and_as_fine_as_documented_in_it() -> Result<()> {
+        for (mesh, inside) in [(MESH, 1.0 / 6.0), (CHECK_MESH, 1.0 / 12.0)] {
+            let (out, band) = mesh.h_y();
+            assert!((out - 1.0).abs() < 1e-12 && (band - inside).abs() < 1e-12, "{mesh:?}: {out}, {band}");
+            // the box's own y axis agrees: its smallest and largest element
+            let geometry = ShearBox {
+                size: SIZE,
+                elements: mesh.elements,
+                band_half_width: BAND,
+                band_ratio: mesh.ratio,
+                shear_rate: RATE,
+                viscosity: 1e-3,
+            };
+            let mesh_y = geometry.mesh()?.axes[1].clone();
+            let widths: Vec<f64> = mesh_y.coords().windows(2).map(|w| w[1] - w[0]).collect();
+            let (lo, hi) = widths.iter().fold((f64::MAX, 0.0f64), |(l, h), w| (l.min(*w), h.max(*w)));
+            assert!((lo - inside).abs() < 1e-9 && (hi - 1.0).abs() < 1e-9, "{mesh:?}: {lo}, {hi}");
+        }
+        Ok(())
+    }
 
     #[test]
     fn the_bracket_needs_every_tumbling_run_below_every_tank_treading_one() {
