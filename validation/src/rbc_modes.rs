@@ -19,7 +19,18 @@
 //! 600 particles this case had until then, the discretization's barrier was ten times the disc
 //! skeleton's own (E₀ ≤ 77 aJ on 3000 particles, 74 on 6000, at φ = 90°: E₀/V ≈ 0.8 Pa), and
 //! every probe of the stress-free state and of λ (below) ran on it. Hence 3000 particles (a
-//! numerical barrier of ~4 aJ, 0.05 Pa), and, for the cost, the meshes h = 1 and 0.75 µm.
+//! numerical barrier of ~4 aJ, 0.05 Pa).
+//!
+//! The other half is the fluid mesh across the disc's thickness (found 2026-12-24). To
+//! tank-tread, the membrane's upper and lower faces move in opposite directions, and they are
+//! 0.8 µm apart at the dimple and 2.4 µm at the rim: under one element of the uniform meshes
+//! (h = 1 and 0.75 µm), and inside the transfer's support (1.6 h), which hands both faces
+//! nearly the same velocity, as if the cell were much more viscous inside. On a mesh refined
+//! along y in a band around the cell (h_y = 1/3 µm, h = 1 µm elsewhere) the disc that tumbled at
+//! 1 Pa on every uniform mesh swung and settled (shape 19°, material 83° over the second half:
+//! intermediate by the rule below), and a skeleton unstressed on the sphere tank-treaded at
+//! 1 Pa; at h_y = 1/6 µm the disc tank-treaded at 1 Pa and tumbled at 0.3 Pa at a strain of
+//! 9.5 (5.3 at h = 1 µm). Hence the band: h_y = 1/6 µm, the mesh study at 1/12.
 //!
 //! The probes before that (600 particles, so under the numerical barrier): with a flat bending
 //! rest state, a skeleton unstressed on a v = 0.96 spheroid, or both
@@ -36,10 +47,13 @@
 //! constraints), 3000 particles, its disc axis along the shear gradient y (the disc lying in the
 //! flow), in a 24 × 20 × 12 µm box; γ̇ = 10 1/s, the viscosity set for each shear stress;
 //! implicit elastic step, dt = 2 ms (a strain of 0.02 a step), 20 strain units (one tumble of a
-//! rigid disc of the cell's aspect ratio takes about 23). Every stress runs on 24 × 20 × 12
-//! elements (h = 1 µm). The mesh study: the stresses of the bracket found there (its bottom,
-//! its top and any between) run again on 32 × 28 × 16 elements (h = 0.75 µm), and the transition
-//! counts only if the bracket is the same there. A run stops once the shape has turned past 135°
+//! rigid disc of the cell's aspect ratio takes about 23). Every stress runs on 24 × 50 × 12
+//! elements: h = 1 µm, except along y in the band |y| < 3 µm (the disc, 2.4 µm thick at the
+//! rim, at the inclinations of tank-treading), where h_y = 1/6 µm. The mesh study: the stresses
+//! of the bracket found there (its bottom, its top and any between) run again with h_y =
+//! 1/12 µm in the band (24 × 86 × 12 elements), and the transition counts only if the bracket
+//! is the same there. x and z stay at h = 1 µm: refining them (h = 0.75 µm, uniform) moved 3 Pa
+//! from intermediate to tank-treading, which the band's y alone may also explain; not measured. A run stops once the shape has turned past 135°
 //! (tumbling, whatever follows).
 //!
 //! History of the stresses (stated, not tuned): the first run (2026-12-20, h = 1.5 µm) had
@@ -52,7 +66,7 @@
 //! run (2026-12-23) put the transition between 3 and 10 Pa (5 Pa intermediate) at h = 1 µm and
 //! between 1 and 3 Pa at h = 0.75 µm, so the study moved one mesh finer: 0.75 and 0.5 µm. With
 //! 3000 particles (2026-12-24; five times the cost of a step at 600) it moved back to 1 and
-//! 0.75 µm, and 5 Pa was dropped.
+//! 0.75 µm, and 5 Pa was dropped. With the band (2026-12-24) the stresses stayed.
 //!
 //! How a run is judged, from the disc's shape and its material: the shape's axis is the longest
 //! direction in the shear plane of the equivalent ellipsoid
