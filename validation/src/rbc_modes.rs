@@ -53,8 +53,8 @@
 //! of the bracket found there (its bottom, its top and any between) run again with h_y =
 //! 1/12 µm in the band (24 × 86 × 12 elements), and the transition counts only if the bracket
 //! is the same there. x and z stay at h = 1 µm: refining them (h = 0.75 µm, uniform) moved 3 Pa
-//! from intermediate to tank-treading, which the band's y alone may also explain; not measured. A run stops once the shape has turned past 135°
-//! (tumbling, whatever follows).
+//! from intermediate to tank-treading, which the band's y alone may also explain; not measured.
+//! A run stops once the shape has turned past 135° (tumbling, whatever follows).
 //!
 //! History of the stresses (stated, not tuned): the first run (2026-12-20, h = 1.5 µm) had
 //! 0.01–0.3 Pa as planned and found every cell tumbling; 1 Pa, added then, tumbled too. On
@@ -132,7 +132,7 @@ impl FluidMesh {
         (outside, outside / self.ratio)
     }
 
-    /// "24×32×12 elements (h_y = 0.33 µm in the band)".
+    /// "24×50×12 elements (h_y = 0.17 µm in the band)".
     fn label(&self) -> String {
         let [nx, ny, nz] = self.elements;
         format!("{nx}×{ny}×{nz} elements (h_y = {:.2} µm in the band)", self.h_y().1)
