@@ -132,6 +132,18 @@ impl FluidMesh {
         (outside, outside / self.ratio)
     }
 
+    /// The sheared box on this mesh, at `viscosity` (Pa·s).
+    fn shear_box(&self, viscosity: f64) -> ShearBox {
+        ShearBox {
+            size: SIZE,
+            elements: self.elements,
+            band_half_width: BAND,
+            band_ratio: self.ratio,
+            shear_rate: RATE,
+            viscosity,
+        }
+    }
+
     /// "24×50×12 elements (h_y = 0.17 µm in the band)".
     fn label(&self) -> String {
         let [nx, ny, nz] = self.elements;
@@ -194,14 +206,7 @@ fn run(stress: f64, mesh: FluidMesh) -> Result<Run> {
     let placement = Placement::new([0.5 * SIZE[0], 0.0, 0.0], [0.0, 1.0, 0.0])?;
     let spec = CellSpec::physiological(&PhysiologicalCell::default(), NODES, vec![placement])?;
     let model = spec.model.clone();
-    let geometry = ShearBox {
-        size: SIZE,
-        elements: mesh.elements,
-        band_half_width: BAND,
-        band_ratio: mesh.ratio,
-        shear_rate: RATE,
-        viscosity: stress / RATE,
-    };
+    let geometry = mesh.shear_box(stress / RATE);
     let opts = StepOptions { dt: DT, form: StiffeningForm::ImplicitElastic, ..Default::default() };
     let mut sim = Simulation::new(geometry, Some(spec), None, opts, &SolverOptions::default())?;
     let x = |sim: &Simulation| sim.cells().expect("cells").positions[0].clone();
@@ -467,16 +472,8 @@ mod tests {
             let (out, band) = mesh.h_y();
             assert!((out - 1.0).abs() < 1e-12 && (band - inside).abs() < 1e-12, "{mesh:?}: {out}, {band}");
             // the box's own y axis agrees: its smallest and largest element
-            let geometry = ShearBox {
-                size: SIZE,
-                elements: mesh.elements,
-                band_half_width: BAND,
-                band_ratio: mesh.ratio,
-                shear_rate: RATE,
-                viscosity: 1e-3,
-            };
-            let mesh_y = geometry.mesh()?.axes[1].clone();
-            let widths: Vec<f64> = mesh_y.coords().windows(2).map(|w| w[1] - w[0]).collect();
+            let box_mesh = mesh.shear_box(1e-3).mesh()?;
+            let widths: Vec<f64> = box_mesh.axes[1].coords().windows(2).map(|w| w[1] - w[0]).collect();
             let (lo, hi) = widths.iter().fold((f64::MAX, 0.0f64), |(l, h), w| (l.min(*w), h.max(*w)));
             assert!((lo - inside).abs() < 1e-9 && (hi - 1.0).abs() < 1e-9, "{mesh:?}: {lo}, {hi}");
         }
