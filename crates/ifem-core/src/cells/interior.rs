@@ -1,11 +1,15 @@
 //! The region a cell's closed outer surface encloses, seen by the fluid mesh: the part `φ_e` of
 //! each element inside it, for the cytoplasm's viscosity ([`ifem_fluid::StokesFlow::set_viscosity_contrast`]).
 //!
-//! A point is inside where the winding number of the surface about it, the sum of its
-//! triangles' solid angles over 4π (Van Oosterom & Strackee 1983), is above ½: 1 inside and 0
-//! outside for any closed surface, however deformed. `φ_e` is the share of 27 points (a 3 × 3 × 3
-//! grid of the reference cube; a tetrahedron's quadrature points) that are inside. An element
-//! farther from the surface than its own size is wholly in or out, judged at its centre.
+//! A point is inside where the winding number of the surface about it is not zero: 1 inside and
+//! 0 outside for any closed surface, however deformed. [`winding_number`] sums its triangles'
+//! solid angles over 4π (Van Oosterom & Strackee 1983), every triangle for every point;
+//! [`Enclosure`] counts the signed crossings of a ray along +z instead, from the few triangles
+//! binned under the point, the same integer at a cost independent of the surface's size (on the
+//! modes case's 3000-particle cell and 24 × 50 × 12 elements: 4 s a step by solid angles). `φ_e`
+//! is the share of 27 points (a 3 × 3 × 3 grid of the reference cube; a tetrahedron's
+//! quadrature points) that are inside. An element farther from the surface than its own size is
+//! wholly in or out, judged at its centre.
 
 use nalgebra::{Point3, Vector3};
 use rayon::prelude::*;
@@ -27,6 +31,106 @@ pub fn winding_number(vertices: &[Point3<f64>], triangles: &[[usize; 3]], p: &Po
         })
         .sum();
     omega / (4.0 * std::f64::consts::PI)
+}
+
+/// A closed triangulated surface (outward triangles) prepared for inside tests: its triangles
+/// binned by their extent in the x–y plane.
+pub struct Enclosure<'a> {
+    vertices: &'a [Point3<f64>],
+    triangles: &'a [[usize; 3]],
+    /// The bins' grid: lower corner, bin size (µm) and bins along x and y.
+    lo: [f64; 2],
+    bin: f64,
+    dims: [usize; 2],
+    /// Triangles of bin `i`: `items[starts[i]..starts[i + 1]]`.
+    starts: Vec<usize>,
+    items: Vec<usize>,
+}
+
+impl<'a> Enclosure<'a> {
+    /// Bins `triangles` of `vertices`, about one edge length to a bin.
+    pub fn new(vertices: &'a [Point3<f64>], triangles: &'a [[usize; 3]]) -> Self {
+        let (mut lo, mut hi) = ([f64::MAX; 2], [f64::MIN; 2]);
+        for v in vertices {
+            for d in 0..2 {
+                lo[d] = lo[d].min(v[d]);
+                hi[d] = hi[d].max(v[d]);
+            }
+        }
+        let spread = (hi[0] - lo[0]).max(hi[1] - lo[1]).max(f64::MIN_POSITIVE);
+        let bin = (spread / (triangles.len() as f64).sqrt().max(1.0)).max(spread * 1e-3);
+        let dims = [0, 1].map(|d| ((hi[d] - lo[d]) / bin) as usize + 1);
+        let range = |t: &[usize; 3], d: usize| {
+            let (a, b) = t
+                .iter()
+                .fold((f64::MAX, f64::MIN), |(a, b), &i| (a.min(vertices[i][d]), b.max(vertices[i][d])));
+            (((a - lo[d]) / bin) as usize, (((b - lo[d]) / bin) as usize).min(dims[d] - 1))
+        };
+        let mut counts = vec![0usize; dims[0] * dims[1] + 1];
+        let each = |f: &mut dyn FnMut(usize, usize)| {
+            for (k, t) in triangles.iter().enumerate() {
+                let ((x0, x1), (y0, y1)) = (range(t, 0), range(t, 1));
+                for i in x0..=x1 {
+                    for j in y0..=y1 {
+                        f(i * dims[1] + j, k);
+                    }
+                }
+            }
+        };
+        each(&mut |b, _| counts[b + 1] += 1);
+        for b in 0..dims[0] * dims[1] {
+            counts[b + 1] += counts[b];
+        }
+        let mut items = vec![0; counts[dims[0] * dims[1]]];
+        let mut next = counts.clone();
+        each(&mut |b, k| {
+            items[next[b]] = k;
+            next[b] += 1;
+        });
+        Self { vertices, triangles, lo, bin, dims, starts: counts, items }
+    }
+
+    /// The winding number of the surface about `p`: the crossings of the ray from `p` along +z,
+    /// +1 where it leaves through a triangle facing up, −1 where it enters through one facing
+    /// down. A ray through an edge or a vertex in projection is decided as if `p` were moved
+    /// by (ε, ε²) in x–y, the same way for every triangle that shares it, so it is counted once.
+    pub fn winding(&self, p: &Point3<f64>) -> i32 {
+        let cell = [0, 1].map(|d| (p[d] - self.lo[d]) / self.bin);
+        if (0..2).any(|d| !(cell[d] >= 0.0 && cell[d] < self.dims[d] as f64)) {
+            return 0;
+        }
+        let b = cell[0] as usize * self.dims[1] + cell[1] as usize;
+        self.items[self.starts[b]..self.starts[b + 1]]
+            .iter()
+            .map(|&k| self.crossing(self.triangles[k], p))
+            .sum()
+    }
+
+    /// ±1 if the ray from `p` along +z crosses triangle `t` facing up or down, else 0.
+    fn crossing(&self, t: [usize; 3], p: &Point3<f64>) -> i32 {
+        let [s0, s1, s2] = [(t[1], t[2]), (t[2], t[0]), (t[0], t[1])].map(|(a, b)| self.side(a, b, p));
+        if s0.signum() != s1.signum() || s1.signum() != s2.signum() {
+            return 0;
+        }
+        // barycentric weights of p's projection (the orientations are those of the sub-triangles)
+        let z = (s0.abs() * self.vertices[t[0]].z
+            + s1.abs() * self.vertices[t[1]].z
+            + s2.abs() * self.vertices[t[2]].z)
+            / (s0.abs() + s1.abs() + s2.abs());
+        if z > p.z { s0.signum() as i32 } else { 0 }
+    }
+
+    /// The orientation of `p` against the directed edge a → b in x–y, never zero: computed on
+    /// the edge ordered by vertex index (so both triangles of an edge see the same number), a tie
+    /// broken by the perturbation (ε, ε²) of `p`.
+    fn side(&self, a: usize, b: usize, p: &Point3<f64>) -> f64 {
+        let (sign, (a, b)) = if a < b { (1.0, (a, b)) } else { (-1.0, (b, a)) };
+        let (a, b) = (&self.vertices[a], &self.vertices[b]);
+        let o = (b.x - a.x) * (p.y - a.y) - (b.y - a.y) * (p.x - a.x);
+        let tie = if b.y != a.y { -(b.y - a.y) } else { b.x - a.x };
+        let s = if o != 0.0 { o } else { f64::MIN_POSITIVE.copysign(tie) };
+        sign * s
+    }
 }
 
 /// Reference points of an element's inside test.
@@ -57,6 +161,7 @@ pub fn element_fractions(
         .fold(0.0f64, f64::max);
     let (kind, nn) = (mesh.kind, mesh.kind.n_nodes());
     let refs = samples(kind);
+    let enclosure = Enclosure::new(vertices, triangles);
     let mut n = [0.0; 8];
     let weights: Vec<[f64; 8]> = refs
         .iter()
@@ -78,7 +183,7 @@ pub fn element_fractions(
                 return None;
             }
             let near = vertices.iter().map(|v| (v - moved).norm()).fold(f64::MAX, f64::min);
-            let inside = |p: &Point3<f64>| winding_number(vertices, triangles, p).abs() > 0.5;
+            let inside = |p: &Point3<f64>| enclosure.winding(p) != 0;
             let phi = if near > size + edge {
                 if inside(&moved) { 1.0 } else { 0.0 }
             } else {
@@ -129,6 +234,41 @@ mod tests {
         assert!(
             across.iter().any(|(e, _)| centres(*e) < 8.0) && across.iter().any(|(e, _)| centres(*e) > 8.0)
         );
+    }
+
+    #[test]
+    fn the_crossings_count_the_same_winding_number_as_the_solid_angles() {
+        // a biconcave disc, tilted so that no face is aligned with the axes, and points spread
+        // over its box; then points straight above and below its vertices and its edges' middles
+        // (the ray through a vertex or along an edge in projection: the ties)
+        let shape = ifem_rkpm::cell::EvansFung::physiological();
+        let s = SurfaceMesh::evans_fung(&shape, 600).unwrap();
+        let turn = nalgebra::Rotation3::from_euler_angles(0.3, -0.5, 0.2);
+        let v: Vec<Point3<f64>> = s.vertices.iter().map(|p| turn * p).collect();
+        let t = &s.triangles;
+        let enclosure = Enclosure::new(&v, t);
+        let mut points: Vec<Point3<f64>> = (0..4000)
+            .map(|k| {
+                let f = |m: u64| ((k as u64 * m) % 1009) as f64 / 1009.0 - 0.5;
+                Point3::new(10.0 * f(389), 10.0 * f(577), 8.0 * f(811))
+            })
+            .collect();
+        for (k, p) in v.iter().enumerate() {
+            let q = v[t[k % t.len()][1]];
+            let mid = Point3::from(0.5 * (p.coords + q.coords));
+            points
+                .extend([p, &mid].iter().flat_map(|c| [-0.3, 0.3].map(|dz| Point3::new(c.x, c.y, c.z + dz))));
+        }
+        let (mut inside, mut tie_inside) = (0, 0);
+        for (k, p) in points.iter().enumerate() {
+            let w = winding_number(&v, t, p).round() as i32;
+            assert_eq!(enclosure.winding(p), w, "point {k} at {p}");
+            if w != 0 {
+                if k < 4000 { inside += 1 } else { tie_inside += 1 }
+            }
+        }
+        // both sets test points on both sides
+        assert!(inside > 200 && inside < 3800 && tie_inside > 100, "{inside} {tie_inside}");
     }
 
     #[test]
