@@ -148,3 +148,24 @@ fn a_contrast_leaving_no_positive_viscosity_is_refused_by_name() {
     assert!(flow.set_viscosity_contrast(&[(n, 0.0)]).is_err());
     assert_eq!(flow.contrast_elements(), 0, "a refused contrast sets nothing");
 }
+
+#[test]
+fn a_contrast_within_the_lag_of_the_one_in_use_keeps_it() {
+    let mut flow = flow(10);
+    assert!(flow.set_viscosity_contrast_within(&slab(&flow, 4.0, 0.2), 0.05).unwrap(), "none in use: set");
+    let exact = series(4.0, 0.2);
+    // the slab's faces 0.1 µm out: a share 2 · 8 · 0.05 / 32 = 0.025 of the contrast's weight
+    let moved = slab(&flow, 4.1, 0.2);
+    assert!(!flow.set_viscosity_contrast_within(&moved, 0.05).unwrap(), "within 0.05: kept");
+    assert!((mu_eff(&mut flow).0 / exact - 1.0).abs() < 1e-8, "the contrast in use is the first");
+    assert!(flow.set_viscosity_contrast_within(&moved, 0.02).unwrap(), "beyond 0.02: set");
+    let (mu, _) = mu_eff(&mut flow);
+    assert!(1.0 - mu / exact > 1e-4, "the moved slab is thicker, and more fluid: {mu} against {exact}");
+    assert_eq!(flow.contrast_elements(), 48, "6 of 10 layers now");
+    for delta in [-0.1, f64::NAN] {
+        match flow.set_viscosity_contrast_within(&moved, delta) {
+            Err(FluidError::InvalidParameter { field, .. }) => assert_eq!(field, "viscosity contrast lag"),
+            other => panic!("δ = {delta}: {other:?}"),
+        }
+    }
+}

@@ -5,7 +5,9 @@
 //! mobility `M = W A_κ⁻¹ Wᵀ` and its cell-free flow `A_κ⁻¹ f_walls` then see it; `A_κ` is
 //! symmetric like `A`, so `M` stays symmetric and non-negative and backward Euler keeps its
 //! unconditional stability. The price, with the direct solver: one numeric refactorization a
-//! step, or a sub-step where a step is split (counted in `factorizations`). The elastic
+//! step, or a sub-step where a step is split (counted in `factorizations`), unless the region
+//! has moved by less than [`super::StepOptions::contrast_lag`] of its weight since the
+//! contrast in use was set, which is then kept with its cell-free flow. The elastic
 //! preconditioner, when on, keeps the contrast of the step it was built at (only its quality
 //! depends on it).
 
@@ -48,13 +50,16 @@ impl Coupled<'_> {
         }
         self.breakdown.solid += t0.elapsed().as_secs_f64();
         let t1 = Instant::now();
-        self.flow.set_viscosity_contrast(&kappa)?;
-        if self.flow.linear_solver().is_direct() {
+        let set = self.flow.set_viscosity_contrast_within(&kappa, self.options.contrast_lag)?;
+        if set && self.flow.linear_solver().is_direct() {
             self.counters.factorizations += 1;
         }
-        let free = self.flow.solve(None)?;
-        self.counters.fluid_solves += 1;
+        if set || self.im.free_velocity.is_none() {
+            let free = self.flow.solve(None)?;
+            self.counters.fluid_solves += 1;
+            self.im.free_velocity = Some(master_velocity(self.flow, &free));
+        }
         self.breakdown.fluid += t1.elapsed().as_secs_f64();
-        Ok(Some(master_velocity(self.flow, &free)))
+        Ok(self.im.free_velocity.clone())
     }
 }

@@ -139,8 +139,8 @@ struct Immersed {
     /// Rigid cells: their constrained coupling, and what its last solve did.
     constraint: Option<RigidConstraint>,
     last_constraint: Option<ConstraintStats>,
-    /// Implicit elastic step: the cell-free flow on the masters (one solve per run; `None` with a
-    /// viscosity contrast, whose steps solve their own), the last step's particle velocities
+    /// Implicit elastic step: the cell-free flow on the masters (one solve per run; with a
+    /// viscosity contrast, one per contrast set, [`contrast`]), the last step's particle velocities
     /// (the next step's predictor) and what its last step did.
     free_velocity: Option<Vec<[f64; 3]>>,
     last_velocity: Option<Vec<[f64; 3]>>,
@@ -177,6 +177,15 @@ impl Simulation {
         crate::positive("time.dt_s", options.dt, "s")?;
         geometry.validate()?;
         crate::positive("numerics.stiffening", options.stiffening, "dimensionless")?;
+        if !(options.contrast_lag.is_finite() && options.contrast_lag >= 0.0) {
+            return Err(CoreError::invalid(
+                "time.contrast_lag",
+                format!(
+                    "{}: need a finite share ≥ 0 of the contrast's weight (dimensionless)",
+                    options.contrast_lag
+                ),
+            ));
+        }
         let mesh = geometry.mesh()?;
         let bc = geometry.boundary_conditions();
         // a cytoplasm at or below half the plasma's viscosity needs the symmetric form of the viscous

@@ -98,6 +98,11 @@ pub struct StepOptions {
     /// Default false (it pays only where the step is stiff); ignored with the iterative fluid
     /// solver.
     pub elastic_preconditioner: bool,
+    /// Implicit elastic step with a viscosity contrast: how far the cells' inside may move
+    /// before the fluid operator's contrast is set again (refactored), as a share of its weight
+    /// ([`ifem_fluid::StokesFlow::set_viscosity_contrast_within`]; 0: every step). Default
+    /// [`DEFAULT_CONTRAST_LAG`].
+    pub contrast_lag: f64,
 }
 
 /// Element rings around a cell's markers of the local problem its per-shape mobility block is
@@ -107,6 +112,10 @@ pub struct StepOptions {
 /// the other cells either way, and a cell's near field is most of its markers' mobility); 52,521
 /// nodes, 4 rings: 99 against 105 iterations, 2.9 against 7.1 minutes (2026-12-17).
 pub const DEFAULT_LOCAL_RINGS: usize = 2;
+
+/// Share of the viscosity contrast's weight its region may move before the contrast is set
+/// again: a lag of the cell's surface of ~0.02 µm on average for a red cell (2·A/V ≈ 2.9/µm).
+pub const DEFAULT_CONTRAST_LAG: f64 = 0.05;
 
 impl Default for StepOptions {
     fn default() -> Self {
@@ -125,6 +134,7 @@ impl Default for StepOptions {
             local_mobility_rings: Some(DEFAULT_LOCAL_RINGS),
             newton_tol: 1e-6,
             elastic_preconditioner: false,
+            contrast_lag: DEFAULT_CONTRAST_LAG,
         }
     }
 }

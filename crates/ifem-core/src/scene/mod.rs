@@ -313,6 +313,7 @@ impl Scene {
             marker_spacing: self.time.marker_spacing,
             local_mobility_rings: Some(self.time.local_mobility_rings),
             elastic_preconditioner: self.time.elastic_preconditioner,
+            contrast_lag: self.time.contrast_lag,
             ..Default::default()
         }
     }

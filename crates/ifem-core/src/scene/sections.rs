@@ -85,6 +85,10 @@ pub struct Time {
     /// +48 % on `physiological-cell-10.toml` at dt = 1 ms). Default false; ignored with the
     /// iterative fluid solver.
     pub elastic_preconditioner: bool,
+    /// Implicit elastic step with `cells.viscosity_ratio` ≠ 1: how far the cells' inside may move
+    /// before the fluid operator's contrast follows it (a refactorization), as a share of the
+    /// contrast's weight Σ|κ_e| (dimensionless; 0: every step). Default 0.05.
+    pub contrast_lag: f64,
 }
 
 impl Default for Time {
@@ -104,6 +108,7 @@ impl Default for Time {
             marker_spacing: crate::coupling::options::DEFAULT_MARKER_SPACING,
             local_mobility_rings: crate::coupling::options::DEFAULT_LOCAL_RINGS,
             elastic_preconditioner: false,
+            contrast_lag: crate::coupling::options::DEFAULT_CONTRAST_LAG,
         }
     }
 }

@@ -21,6 +21,17 @@
 //! divergence-free fields, so the velocity block can turn indefinite below κ = −µ/2, which is
 //! refused there. PSPG's τ keeps the plasma's µ inside the cells (at λ = 0.2 the inside is
 //! stabilized as a fluid five times more viscous; the velocity is what the coupling reads).
+//!
+//! A moving region need not be set anew at every small move:
+//! [`StokesFlow::set_viscosity_contrast_within`] keeps the contrast in use while the new one
+//! differs from it by at most a given share of its weight, `Σ_e |κ_e − κ_e⁰| ≤ δ Σ_e |κ_e⁰|`
+//! (a disc moving by d changes it by ~2·A·d/V ≈ 2.9 d/µm: δ = 0.05 is a lag of ~0.02 µm of its
+//! surface on average). Iterating instead on the new `A_κ` with the kept factor of the last as
+//! preconditioner was measured and does not pay: a step after a refactorization (a 1 % change)
+//! it took 7–8 FGMRES iterations to 1e-10, and with that lagged operator in Newton's products
+//! only, Newton took 2–3 iterations instead of 1; 8–11 s a step against 5–8 s refactoring
+//! (the modes case's cell, 3000 particles, λ = 0.2, 24 × 50 × 12 elements, 2026-12-24).
+//!
 //! (Iterating on `A_κ` with the kept factor of `A` as preconditioner, instead of
 //! refactoring, took 15 back-substitutions a solve at λ = 0.2 and 5, and 277 at λ = 0.2 on the
 //! Laplacian form; in the implicit elastic step, ~25 solves a step, that was 40 s a step against
@@ -36,8 +47,34 @@ use crate::solver::Context;
 pub(super) struct Contrast {
     pub(super) matrices: Matrices,
     pub(super) r0: Residual,
-    /// Elements carrying a contrast.
-    pub(super) elements: usize,
+    /// The contrast `κ` in use, sorted by element.
+    kappa: Vec<(usize, f64)>,
+}
+
+/// `Σ|a − b|` over the union of two element-sorted contrasts.
+fn distance(a: &[(usize, f64)], b: &[(usize, f64)]) -> f64 {
+    let (mut i, mut j, mut d) = (0, 0, 0.0);
+    loop {
+        match (a.get(i), b.get(j)) {
+            (Some(x), Some(y)) if x.0 == y.0 => {
+                d += (x.1 - y.1).abs();
+                (i, j) = (i + 1, j + 1);
+            }
+            (Some(x), Some(y)) if x.0 < y.0 => {
+                d += x.1.abs();
+                i += 1;
+            }
+            (Some(x), None) => {
+                d += x.1.abs();
+                i += 1;
+            }
+            (_, Some(y)) => {
+                d += y.1.abs();
+                j += 1;
+            }
+            (None, None) => return d,
+        }
+    }
 }
 
 impl StokesFlow {
@@ -48,6 +85,23 @@ impl StokesFlow {
     /// operator refactored). A later `set_added_terms*` call removes it too (it replaces the
     /// operator it was built on).
     pub fn set_viscosity_contrast(&mut self, kappa: &[(usize, f64)]) -> Result<(), FluidError> {
+        self.set_viscosity_contrast_within(kappa, 0.0).map(|_| ())
+    }
+
+    /// [`Self::set_viscosity_contrast`], unless the contrast in use is within `delta` of
+    /// `kappa` (`Σ|κ − κ_used| ≤ delta · Σ|κ_used|`, module docs; 0: always set), which is then
+    /// kept. Returns whether it set `kappa`.
+    pub fn set_viscosity_contrast_within(
+        &mut self,
+        kappa: &[(usize, f64)],
+        delta: f64,
+    ) -> Result<bool, FluidError> {
+        if !(delta.is_finite() && delta >= 0.0) {
+            return Err(FluidError::InvalidParameter {
+                field: "viscosity contrast lag".into(),
+                reason: format!("need a finite share ≥ 0 of the contrast's weight, got {delta}"),
+            });
+        }
         if self.tied_body_velocities().is_some() {
             return Err(FluidError::InvalidParameter {
                 field: "viscosity contrast".into(),
@@ -73,10 +127,19 @@ impl StokesFlow {
             });
         }
         if kappa.is_empty() {
-            if self.contrast.take().is_some() && self.solver.is_direct() {
+            let had = self.contrast.take().is_some();
+            if had && self.solver.is_direct() {
                 self.refresh()?;
             }
-            return Ok(());
+            return Ok(had);
+        }
+        let mut sorted = kappa.to_vec();
+        sorted.sort_unstable_by_key(|k| k.0);
+        if let Some(c) = &self.contrast {
+            let weight: f64 = c.kappa.iter().map(|k| k.1.abs()).sum();
+            if distance(&sorted, &c.kappa) <= delta * weight {
+                return Ok(false);
+            }
         }
         let mut c = match self.contrast.take() {
             Some(mut c) => {
@@ -85,7 +148,7 @@ impl StokesFlow {
                 c.r0.clone_from(&self.r0);
                 c
             }
-            None => Contrast { matrices: self.matrices.clone(), r0: self.r0.clone(), elements: 0 },
+            None => Contrast { matrices: self.matrices.clone(), r0: self.r0.clone(), kappa: Vec::new() },
         };
         crate::assembly::add_symmetric_viscosity(
             &self.disc.mesh,
@@ -95,12 +158,12 @@ impl StokesFlow {
             &mut c.matrices,
             &mut c.r0,
         );
-        c.elements = kappa.len();
+        c.kappa = sorted;
         self.contrast = Some(c);
         if self.solver.is_direct() {
             self.refresh()?;
         }
-        Ok(())
+        Ok(true)
     }
 
     /// Refactors the direct path's operator: the contrasted one if set, else the plain one.
@@ -112,6 +175,6 @@ impl StokesFlow {
 
     /// Elements carrying a viscosity contrast (0: none set).
     pub fn contrast_elements(&self) -> usize {
-        self.contrast.as_ref().map_or(0, |c| c.elements)
+        self.contrast.as_ref().map_or(0, |c| c.kappa.len())
     }
 }
