@@ -29,8 +29,9 @@
 //! factored at set-up each) and the field of the step's end.
 //!
 //! `coupled/implicit-elastic-contrast/<mesh>` (`IFEM_BENCH_COUPLED_FORMS=implicit-elastic-contrast`):
-//! the same cell with a human cytoplasm in plasma, `cells.viscosity_ratio = 5`: each step adds
-//! the contrast's element parts and one numeric refactorization of the contrasted operator.
+//! the same cell with a human cytoplasm in plasma, `cells.viscosity_ratio = 5`: a step adds
+//! the contrast's element parts and, once the inside has moved by `time.contrast_lag` of the
+//! contrast's weight, a numeric refactorization of the contrasted operator.
 
 use std::hint::black_box;
 use std::time::Duration;
