@@ -30,7 +30,10 @@
 //! 1 Pa on every uniform mesh swung and settled (shape 19°, material 83° over the second half:
 //! intermediate by the rule below), and a skeleton unstressed on the sphere tank-treaded at
 //! 1 Pa; at h_y = 1/6 µm the disc tank-treaded at 1 Pa and tumbled at 0.3 Pa at a strain of
-//! 9.5 (5.3 at h = 1 µm). Hence the band: h_y = 1/6 µm, the mesh study at 1/12.
+//! 9.5 (5.3 at h = 1 µm). Hence the band: h_y = 1/6 µm, the mesh study at 1/12. On that band a
+//! cytoplasm of the reference's viscosity ratio (λ = 0.25) tumbled at 0.1 and 0.3 Pa, at strains
+//! 7.7 and 9.8 against 7.5 and 9.5 at λ = 1 (scratch runs, 2026-12-24): the inside's viscosity
+//! does not bring the transition below 0.3 Pa.
 //!
 //! The probes before that (600 particles, so under the numerical barrier): with a flat bending
 //! rest state, a skeleton unstressed on a v = 0.96 spheroid, or both
