@@ -57,7 +57,8 @@ impl<'a> Enclosure<'a> {
                 hi[d] = hi[d].max(v[d]);
             }
         }
-        let spread = (hi[0] - lo[0]).max(hi[1] - lo[1]).max(f64::MIN_POSITIVE);
+        // at least 1e-9 µm, so that a degenerate (flat) surface still gets one finite bin
+        let spread = (hi[0] - lo[0]).max(hi[1] - lo[1]).max(1e-9);
         let bin = (spread / (triangles.len() as f64).sqrt().max(1.0)).max(spread * 1e-3);
         let dims = [0, 1].map(|d| ((hi[d] - lo[d]) / bin) as usize + 1);
         let range = |t: &[usize; 3], d: usize| {
@@ -269,6 +270,17 @@ mod tests {
         }
         // both sets test points on both sides
         assert!(inside > 200 && inside < 3800 && tie_inside > 100, "{inside} {tie_inside}");
+    }
+
+    #[test]
+    fn a_degenerate_surface_encloses_nothing() {
+        let v = vec![Point3::new(1.0, 2.0, 3.0); 4];
+        let t = [[0, 1, 2], [0, 2, 3], [0, 3, 1], [1, 3, 2]];
+        let e = Enclosure::new(&v, &t);
+        for p in [Point3::new(1.0, 2.0, 0.0), Point3::new(1.0, 2.0, 3.0), Point3::new(f64::NAN, 0.0, 0.0)] {
+            assert_eq!(e.winding(&p), 0);
+        }
+        assert_eq!(Enclosure::new(&[], &[]).winding(&Point3::origin()), 0);
     }
 
     #[test]
