@@ -33,7 +33,8 @@
 //! 9.5 (5.3 at h = 1 µm). Hence the band: h_y = 1/6 µm, the mesh study at 1/12. On that band a
 //! cytoplasm of the reference's viscosity ratio (λ = 0.25) tumbled at 0.1 and 0.3 Pa, at strains
 //! 7.7 and 9.8 against 7.5 and 9.5 at λ = 1 (scratch runs, 2026-12-24): the inside's viscosity
-//! does not bring the transition below 0.3 Pa.
+//! does not bring the transition below 0.3 Pa; nor does the barrier: a skeleton unstressed on
+//! the sphere (E₀ 4.3 aJ) tumbled there at 0.1 and 0.3 Pa, at strains 6.0 and 6.4.
 //!
 //! The probes before that (600 particles, so under the numerical barrier): with a flat bending
 //! rest state, a skeleton unstressed on a v = 0.96 spheroid, or both
