@@ -34,7 +34,10 @@
 //! cytoplasm of the reference's viscosity ratio (λ = 0.25) tumbled at 0.1 and 0.3 Pa, at strains
 //! 7.7 and 9.8 against 7.5 and 9.5 at λ = 1 (scratch runs, 2026-12-24): the inside's viscosity
 //! does not bring the transition below 0.3 Pa; nor does the barrier: a skeleton unstressed on
-//! the sphere (E₀ 4.3 aJ) tumbled there at 0.1 and 0.3 Pa, at strains 6.0 and 6.4.
+//! the sphere (E₀ 4.3 aJ) tumbled there at 0.1 and 0.3 Pa, at strains 6.0 and 6.4. With x
+//! refined too (h_x = 2/3 µm, 36 × 50 × 12 elements) that skeleton tank-treaded at 0.3 Pa (a
+//! wide swing: shape within 44°) and tumbled at 0.1 Pa (5.5), while the disc still tumbled at
+//! 0.3 Pa (8.5): the case's h_x = 1 µm is not converged for a low-barrier skeleton.
 //!
 //! The probes before that (600 particles, so under the numerical barrier): with a flat bending
 //! rest state, a skeleton unstressed on a v = 0.96 spheroid, or both
