@@ -20,8 +20,18 @@ fn capsule(lambda: f64, form: StiffeningForm) -> Result<Simulation, CoreError> {
 }
 
 fn capsule_with(lambda: f64, opts: StepOptions) -> Result<Simulation, CoreError> {
+    capsule_in(lambda, 0.0, (1.0, 0.12), opts)
+}
+
+/// The capsule at height `y` (µm) in shear at `(γ̇ (1/s), µ (Pa·s))`.
+fn capsule_in(
+    lambda: f64,
+    y: f64,
+    (shear_rate, viscosity): (f64, f64),
+    opts: StepOptions,
+) -> Result<Simulation, CoreError> {
     let cell = PhysiologicalCell { shape: EvansFung::sphere(3.91)?, area_modulus: 0.0, ..Default::default() };
-    let placement = Placement::new([12.0, 0.0, 0.0], [0.0, 0.0, 1.0])?;
+    let placement = Placement::new([12.0, y, 0.0], [0.0, 0.0, 1.0])?;
     let mut spec = CellSpec::physiological(&cell, 400, vec![placement])?;
     spec.viscosity_ratio = lambda;
     let geometry = ShearBox {
@@ -29,8 +39,8 @@ fn capsule_with(lambda: f64, opts: StepOptions) -> Result<Simulation, CoreError>
         elements: [16, 12, 8],
         band_half_width: 0.0,
         band_ratio: 1.0,
-        shear_rate: 1.0,
-        viscosity: 0.12,
+        shear_rate,
+        viscosity,
     };
     Simulation::new(geometry, Some(spec), None, opts, &SolverOptions::default())
 }
@@ -86,29 +96,13 @@ fn a_viscosity_ratio_is_refused_where_it_cannot_act() {
 /// that it drifts along x by ~0.035 µm a step of 10 ms (a share ~0.05 of its contrast's weight,
 /// 2·A/V = 1.5/µm): its cytoplasm's region moves with it.
 fn drifting_capsule(lag: f64) -> Simulation {
-    let cell = PhysiologicalCell {
-        shape: EvansFung::sphere(3.91).unwrap(),
-        area_modulus: 0.0,
-        ..Default::default()
-    };
-    let placement = Placement::new([12.0, 0.3, 0.0], [0.0, 0.0, 1.0]).unwrap();
-    let mut spec = CellSpec::physiological(&cell, 400, vec![placement]).unwrap();
-    spec.viscosity_ratio = 0.2;
-    let geometry = ShearBox {
-        size: [24.0, 16.0, 12.0],
-        elements: [16, 12, 8],
-        band_half_width: 0.0,
-        band_ratio: 1.0,
-        shear_rate: 10.0,
-        viscosity: 0.012,
-    };
     let opts = StepOptions {
         dt: 0.01,
         form: StiffeningForm::ImplicitElastic,
         contrast_lag: lag,
         ..Default::default()
     };
-    Simulation::new(geometry, Some(spec), None, opts, &SolverOptions::default()).unwrap()
+    capsule_in(0.2, 0.3, (10.0, 0.012), opts).unwrap()
 }
 
 #[test]

@@ -18,12 +18,13 @@ use crate::CoreError;
 use crate::cells::interior::element_fractions;
 
 impl Coupled<'_> {
-    /// Sets the contrast of the cells at their present positions and returns the cell-free flow
-    /// on the masters with it (one solve); `None` at λ = 1.
-    pub(super) fn contrast_free_flow(&mut self) -> Result<Option<Vec<[f64; 3]>>, CoreError> {
+    /// Sets the contrast of the cells at their present positions, unless the one in use is
+    /// within the lag, and keeps the cell-free flow on the masters with it in `free_velocity`
+    /// (one solve per contrast set); nothing at λ = 1, whose flow is the run's.
+    pub(super) fn contrast_free_flow(&mut self) -> Result<(), CoreError> {
         let lambda = self.im.cells.viscosity_ratio;
         if lambda == 1.0 {
-            return Ok(None);
+            return Ok(());
         }
         let t0 = Instant::now();
         let (model, geometry) = (&self.im.cells.model, self.geometry);
@@ -60,6 +61,6 @@ impl Coupled<'_> {
             self.im.free_velocity = Some(master_velocity(self.flow, &free));
         }
         self.breakdown.fluid += t1.elapsed().as_secs_f64();
-        Ok(self.im.free_velocity.clone())
+        Ok(())
     }
 }

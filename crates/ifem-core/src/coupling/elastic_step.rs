@@ -240,13 +240,10 @@ impl Coupled<'_> {
     fn elastic_substep(&mut self, h: f64) -> Result<(Substep, ElasticStats), CoreError> {
         let t = self.transfer()?;
         let tol = self.options.newton_tol * self.im.cells.model.membrane.params.shape.radius;
-        let contrasted = self.contrast_free_flow()?;
-        let free = match &contrasted {
-            Some(f) => f.as_slice(),
-            None => self.im.free_velocity.as_deref().ok_or_else(|| {
-                CoreError::invalid("time.stiffening_form", "the implicit elastic step has no cell-free flow")
-            })?,
-        };
+        self.contrast_free_flow()?;
+        let free = self.im.free_velocity.as_deref().ok_or_else(|| {
+            CoreError::invalid("time.stiffening_form", "the implicit elastic step has no cell-free flow")
+        })?;
         let v0 = t.interpolate(&free[..t.w.cols()])?;
         let start = self.im.cells.positions.clone();
         let mut stats = ElasticStats { substeps: 1, ..ElasticStats::default() };

@@ -89,8 +89,8 @@ impl StokesFlow {
     }
 
     /// [`Self::set_viscosity_contrast`], unless the contrast in use is within `delta` of
-    /// `kappa` (`Σ|κ − κ_used| ≤ delta · Σ|κ_used|`, module docs; 0: always set), which is then
-    /// kept. Returns whether it set `kappa`.
+    /// `kappa` (`Σ|κ − κ_used| ≤ delta · Σ|κ_used|`, module docs; 0: set unless it is the one in
+    /// use), which is then kept. Returns whether it set `kappa`.
     pub fn set_viscosity_contrast_within(
         &mut self,
         kappa: &[(usize, f64)],
